@@ -9,7 +9,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 FRAME_ID = "eme2000"
-SPACECRAFT = ("mms1", "mms2", "mms3", "mms4")
 
 
 @dataclass(frozen=True)
@@ -27,6 +26,13 @@ PROGRESS = Topic(
     "diagnostic_msgs/msg/DiagnosticArray",
     "stamp = watermark; status[0].name = node, values = published count per topic (and _done)",
 )
+
+
+def progress_topic(node_name: str) -> str:
+    """Each node's progress records go on ``<node>/progress`` (e.g. ``/mms1/geons/progress``), so
+    that only its consumers, the clock driver and the recorder receive them."""
+    return f"{node_name}/progress"
+
 
 TRUTH_ODOM = Topic("truth/odom", "nav_msgs/msg/Odometry", "true position/velocity at the truth output step")
 TRUTH_CLOCK = Topic(
@@ -74,3 +80,33 @@ def split_topic(full_name: str) -> tuple[str | None, str]:
     if len(parts) == 2 and any(t.name == parts[1] for t in SPACECRAFT_TOPICS):
         return parts[0], parts[1]
     return None, full_name
+
+
+# The spacecraft roles (one node each per spacecraft) and the run-wide nodes
+ROLES = ("truth_world", "navigator", "gnc_averager", "geons")
+# role -> topics it publishes / subscribes to, relative to its spacecraft namespace
+PUBLISHES = {
+    "truth_world": ("truth/odom", "truth/clock", "truth/thrust"),
+    "navigator": ("gps/pseudoranges",),
+    "gnc_averager": ("gnc/accel",),
+    "geons": ("geons/state", "geons/odom", "geons/residuals"),
+}
+SUBSCRIBES = {
+    "truth_world": (),
+    "navigator": ("truth/odom", "truth/clock"),
+    "gnc_averager": ("truth/thrust", "truth/odom"),
+    "geons": ("gnc/accel", "gps/pseudoranges"),
+}
+SIM_CLOCK = "/navloop/sim_clock"
+RECORDER = "/navloop/recorder"
+
+
+def producer_of(topic: str) -> str:
+    """The node that publishes a contract topic in a live run (``/mms1/gps/pseudoranges`` -> ``/mms1/navigator``)."""
+    if topic == CLOCK.name:
+        return SIM_CLOCK
+    sc, _, rel = topic.strip("/").partition("/")
+    for role, topics in PUBLISHES.items():
+        if rel in topics:
+            return f"/{sc}/{role}"
+    raise KeyError(f"{topic}: not a topic a navloop node publishes")

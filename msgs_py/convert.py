@@ -1,7 +1,8 @@
 """Domain records <-> messages of the topic contract (see ``msgs_py.contract``).
 
-A :class:`Codec` holds the scenario epoch, so model time ``t`` (SI seconds since the epoch, GPS scale)
-and message stamps convert exactly both ways (stamps carry whole nanoseconds).
+A :class:`Codec` holds the scenario epoch as a ROS stamp (``nodes.astro.time.Epoch.ros_stamp()``: whole
+seconds and nanoseconds since 1970-01-01 on the GPS scale), so model time ``t`` (SI seconds since the
+epoch, GPS scale) and message stamps convert exactly both ways (stamps carry whole nanoseconds).
 """
 
 from __future__ import annotations
@@ -14,10 +15,8 @@ import numpy as np
 from msgs_py import cdr
 from msgs_py.contract import FRAME_ID
 from msgs_py.pointcloud import pack, unpack
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, Progress, PseudorangeSet
 from msgs_py.types import MessageTypes
-from nodes.astro.time import Epoch
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from nodes.sim.flow import Progress
 
 CLOCK_DTYPE = np.dtype([("bias", "<f8"), ("drift", "<f8"), ("drift_rate", "<f8")])
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "clock_bias", "clock_drift", "clock_drift_rate")
@@ -47,9 +46,8 @@ class Estimate:
 class Codec:
     """Builds and reads contract messages for one scenario epoch."""
 
-    def __init__(self, epoch: Epoch, types: MessageTypes | None = None) -> None:
-        self.epoch = epoch
-        self._sec0, self._ns0 = epoch.ros_stamp()
+    def __init__(self, epoch_stamp: tuple[int, int], types: MessageTypes | None = None) -> None:
+        self._sec0, self._ns0 = epoch_stamp
         self._types = types
 
     @property

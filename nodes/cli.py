@@ -7,7 +7,8 @@ import argparse
 import importlib
 import sys
 
-from nodes.errors import UserError  # re-exported: modules raise nodes.cli.UserError
+from nodes.errors import UserError
+from nodes.rosenv import apply_safe_defaults
 
 # subcommand -> (module with ``add_arguments(parser)`` and ``run(args) -> int``, one-line help)
 SUBCOMMANDS: dict[str, tuple[str, str]] = {
@@ -16,10 +17,16 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "check the ROS 2 environment and a loopback publish/subscribe round trip",
     ),
     "run": ("nodes.launch.command", "run a scenario: every node as its own process, recorded to a bag"),
-    "replay": ("nodes.replay.command", "republish a bag under /clock, or rerun the estimator on its inputs"),
-    "recover": ("nodes.recorder.command", "rebuild a valid bag from the MCAP file of a killed recorder"),
+    "replay": (
+        "nodes.roles.replay.command",
+        "republish a bag under /clock, or rerun the estimator on its inputs",
+    ),
+    "recover": (
+        "nodes.roles.recorder.command",
+        "rebuild a valid bag from the MCAP file of a killed recorder",
+    ),
     "truth": (
-        "nodes.astro.truth_command",
+        "nodes.roles.truth_world.command",
         "propagate a scenario's truth orbits (no ROS) into a CCSDS OEM file",
     ),
     "lincov": ("nodes.ground.command", "ground OD covariance analysis (batch lincov, consider parameters)"),
@@ -39,6 +46,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    apply_safe_defaults()  # before any subcommand looks at the ROS environment or starts rclpy
     args = build_parser().parse_args(argv)
     try:
         return int(importlib.import_module(args._module).run(args) or 0)

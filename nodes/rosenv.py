@@ -23,6 +23,14 @@ def apply_safe_defaults(env: dict[str, str] | os._Environ = os.environ) -> None:
         env.setdefault(key, value)
 
 
+def init_rclpy(**kwargs) -> None:
+    """``rclpy.init(**kwargs)`` after the safe defaults: every navloop process starts rclpy this way."""
+    apply_safe_defaults()
+    import rclpy
+
+    rclpy.init(**kwargs)
+
+
 def child_env(
     overrides: Mapping[str, str] | None = None, base: Mapping[str, str] | None = None
 ) -> dict[str, str]:

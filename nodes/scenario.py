@@ -13,11 +13,11 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
     onboard:
       force_model: {...}             # default: Table 1 GEONS column
       spacecraft: {srp_area_m2: 2.02}  # the filter's spacecraft model (other fields from the truth's)
-    gps: {...}                       # GPS constellation (nodes.navigator)
-    receiver: {...}                  # Navigator receiver (nodes.navigator)
-    uso_clock: {...}                 # USO truth clock (nodes.truth_world.uso_clock.UsoClockParams)
-    accelerometer: {...}             # thrust-acceleration knowledge errors (nodes.gnc_averager)
-    geons: {...}                     # the onboard filter (nodes.geons.config.GeonsConfig)
+    gps: {...}                       # GPS constellation (nodes.roles.navigator)
+    receiver: {...}                  # Navigator receiver (nodes.roles.navigator)
+    uso_clock: {...}                 # USO truth clock (nodes.roles.truth_world.uso_clock.UsoClockParams)
+    accelerometer: {...}             # thrust-acceleration knowledge errors (nodes.roles.gnc_averager)
+    geons: {...}                     # the onboard filter (nodes.roles.geons.config.GeonsConfig)
     spacecraft:                      # required, 1..4 of mms1..mms4
       - name: mms1
         initial:                     # exactly one of:
@@ -47,16 +47,16 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nodes.cli import UserError
+from nodes.errors import UserError
 
 SPACECRAFT_NAMES = ("mms1", "mms2", "mms3", "mms4")
 # Model sections and the constructor that validates each one (a mapping -> parameters object).
 MODEL_SECTIONS: dict[str, str] = {
-    "uso_clock": "nodes.truth_world.uso_clock:UsoClockParams.from_mapping",
-    "geons": "nodes.geons.config:GeonsConfig.from_dict",
-    "gps": "nodes.navigator.constellation:gps_options",
-    "receiver": "nodes.navigator.receiver:ReceiverConfig.from_mapping",
-    "accelerometer": "nodes.gnc_averager.accelerometer:AccelerometerParams.from_mapping",
+    "uso_clock": "nodes.roles.truth_world.uso_clock:UsoClockParams.from_mapping",
+    "geons": "nodes.roles.geons.config:GeonsConfig.from_dict",
+    "gps": "nodes.roles.navigator.constellation:gps_options",
+    "receiver": "nodes.roles.navigator.receiver:ReceiverConfig.from_mapping",
+    "accelerometer": "nodes.roles.gnc_averager.accelerometer:AccelerometerParams.from_mapping",
 }
 TOP_LEVEL = {
     "name",

@@ -28,11 +28,24 @@ def test_safe_default_and_user_override() -> None:
     assert discovery_range({}) == "SUBNET"  # rmw's own default, which navloop never leaves in place
 
 
-def test_importing_nodes_applies_the_default() -> None:
+def _range_seen_by(code: str) -> str:
+    """ROS_AUTOMATIC_DISCOVERY_RANGE after running ``code`` in a process that starts without it."""
     env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
-    code = "import os, nodes; print(os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
+    code += "\nimport os; print(os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'unset'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
-    assert out.stdout.strip() == "LOCALHOST"
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_processes_apply_the_default_and_imports_do_not() -> None:
+    assert _range_seen_by("import nodes.cli, nodes.sim.node, nodes.roles.geons.node") == "unset"
+    navloop_command = "import contextlib, nodes.cli\nwith contextlib.suppress(SystemExit): nodes.cli.main(['-h'])"
+    assert _range_seen_by(navloop_command) == "LOCALHOST"
+
+
+@pytest.mark.ros
+def test_rclpy_started_by_navloop_gets_the_default() -> None:
+    code = "from nodes.rosenv import init_rclpy; import rclpy; init_rclpy(); rclpy.shutdown()"
+    assert _range_seen_by(code) == "LOCALHOST"
 
 
 def test_domain_id_validation() -> None:

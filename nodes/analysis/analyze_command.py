@@ -32,7 +32,7 @@ def run(args: argparse.Namespace) -> int:
 
     from nodes.analysis.bagio import BagError, read_bag
     from nodes.analysis.report import analyze
-    from nodes.cli import UserError
+    from nodes.errors import UserError
 
     if not args.predict_every_h > 0:
         raise UserError(f"--predict-every-h: must be > 0, got {args.predict_every_h}")
@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point without the rest of the CLI (the sweep runs analyses this way)."""
     import sys
 
-    from nodes.cli import UserError
+    from nodes.errors import UserError
 
     parser = argparse.ArgumentParser(prog="navloop analyze", description=__doc__)
     add_arguments(parser)

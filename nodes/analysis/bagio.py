@@ -17,8 +17,8 @@ import yaml
 
 from msgs_py import contract
 from msgs_py.convert import N_STATE, CdrCodec, Estimate
+from msgs_py.records import AveragedAcceleration, PseudorangeSet
 from nodes.astro.time import Epoch
-from nodes.records import AveragedAcceleration, PseudorangeSet
 
 EPOCH_KEY = "navloop.epoch"
 SCENARIO_KEY = "navloop.scenario"
@@ -195,7 +195,7 @@ def _read_part(
 
     from rosbags.rosbag2 import Reader
 
-    codec = CdrCodec(epoch)
+    codec = CdrCodec(epoch.ros_stamp())
     collectors = {sc: _Collector(codec) for sc in spacecraft}
     gc_was_enabled = gc.isenabled()
     gc.disable()  # hundreds of thousands of short-lived message objects, no cycles among them

@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     import time
 
     from nodes.analysis.sweep import DEFAULT_RUNNER, Runner, SweepError, load_sweep, summarize
-    from nodes.cli import UserError
+    from nodes.errors import UserError
 
     if args.jobs < 1:
         raise UserError(f"--jobs {args.jobs}: must be >= 1")

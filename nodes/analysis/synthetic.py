@@ -18,11 +18,11 @@ import yaml
 
 from msgs_py import contract
 from msgs_py.convert import RESIDUAL_DTYPE, Codec, Estimate
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 from nodes.analysis.bagio import EPOCH_KEY, SCENARIO_KEY, SpacecraftSeries
 from nodes.astro.constants import MU_EARTH
 from nodes.astro.elements import keplerian_to_cartesian, mean_to_true_anomaly
 from nodes.astro.time import Epoch
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 
 
 @dataclass
@@ -104,7 +104,7 @@ def write_bag(
     from msgs_py.types import MessageTypes, rosbags_typestore
 
     path = Path(path)
-    codec, store = Codec(epoch, MessageTypes.rosbags()), rosbags_typestore()
+    codec, store = Codec(epoch.ros_stamp(), MessageTypes.rosbags()), rosbags_typestore()
     items = [m for sc in spacecraft for m in _messages(codec, sc, for_tools)]
     if for_tools:
         items += [(t, contract.CLOCK.name, codec.clock(t)) for t in spacecraft[0].truth_t]

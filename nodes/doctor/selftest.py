@@ -16,7 +16,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from nodes.rosenv import child_env
+from nodes.rosenv import child_env, init_rclpy
 
 PING, PONG = "navloop_doctor/ping", "navloop_doctor/pong"
 
@@ -44,7 +44,7 @@ def _echo(namespace: str) -> int:
     import rclpy
     from std_msgs.msg import Header
 
-    rclpy.init()
+    init_rclpy()
     node = rclpy.create_node("navloop_doctor_echo", namespace=namespace)
     pub = node.create_publisher(Header, PONG, _reliable_qos())
     node.create_subscription(Header, PING, pub.publish, _reliable_qos())
@@ -68,7 +68,7 @@ def run_selftest(
         stderr=subprocess.PIPE,
     )
     context = rclpy.Context()
-    rclpy.init(context=context)
+    init_rclpy(context=context)
     node = rclpy.create_node("navloop_doctor", namespace=namespace, context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
@@ -133,5 +133,5 @@ def main() -> int:
     return 0 if result.ok else 1
 
 
-if __name__ == "__main__":  # importing nodes.* already applied the safe discovery defaults
+if __name__ == "__main__":
     sys.exit(main())

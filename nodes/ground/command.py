@@ -17,7 +17,7 @@ def run(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.ground import report, scenario, study
 
     try:

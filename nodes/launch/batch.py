@@ -12,14 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nodes.geons.node import build_filter
-from nodes.geons.outputs import GeonsOutput
-from nodes.gnc_averager.accelerometer import AccelerometerErrorModel
-from nodes.gnc_averager.averager import GncAverager
-from nodes.navigator.node import MEASUREMENT_INTERVAL_S, build_receiver
-from nodes.records import AveragedAcceleration, PseudorangeSet
+from msgs_py.records import AveragedAcceleration, PseudorangeSet
 from nodes.rng import component_rng
-from nodes.truth_world.world import TruthWorld
+from nodes.roles.geons.node import build_filter
+from nodes.roles.geons.outputs import GeonsOutput
+from nodes.roles.gnc_averager.accelerometer import AccelerometerErrorModel
+from nodes.roles.gnc_averager.averager import GncAverager
+from nodes.roles.navigator.node import MEASUREMENT_INTERVAL_S, build_receiver
+from nodes.roles.truth_world.world import TruthWorld
 
 
 @dataclass

@@ -26,7 +26,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.launch.graph import build_graph
     from nodes.scenario import load_scenario
 
@@ -64,7 +64,7 @@ def supervise(graph, out: Path, scenario, quiet: bool):
     print(f"ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to watch this run)")
     try:
         return Supervisor(
-            graph, out / "logs", Codec(scenario.epoch), scenario.duration_s, quiet, lock.domain
+            graph, out / "logs", Codec(scenario.epoch.ros_stamp()), scenario.duration_s, quiet, lock.domain
         ).run()
     finally:
         lock.release()

@@ -1,6 +1,6 @@
 """The node graph of a run (pure): which processes, with which namespace and parameters.
 
-Each process is ``python -m nodes.<role> --ros-args ...``. The launcher knows every publisher and
+Each process is ``python -m nodes.roles.<role> --ros-args ...``. The launcher knows every publisher and
 subscriber, so it tells each node how many subscribers to wait for on each of its topics before it
 announces itself: no message can then be published before its readers exist, and the run's start
 does not depend on discovery timing.
@@ -11,25 +11,19 @@ from __future__ import annotations
 import uuid
 from dataclasses import dataclass, field
 
-from msgs_py.contract import CLOCK, DIAGNOSTICS, SPACECRAFT_TOPICS, topic_name
-from nodes.sim.node import progress_topic
-
-ROLES = ("truth_world", "navigator", "gnc_averager", "geons")
-# role -> topics it publishes / subscribes to, relative to its spacecraft namespace
-PUBLISHES = {
-    "truth_world": ("truth/odom", "truth/clock", "truth/thrust"),
-    "navigator": ("gps/pseudoranges",),
-    "gnc_averager": ("gnc/accel",),
-    "geons": ("geons/state", "geons/odom", "geons/residuals"),
-}
-SUBSCRIBES = {
-    "truth_world": (),
-    "navigator": ("truth/odom", "truth/clock"),
-    "gnc_averager": ("truth/thrust", "truth/odom"),
-    "geons": ("gnc/accel", "gps/pseudoranges"),
-}
-SIM_CLOCK = "/navloop/sim_clock"
-RECORDER = "/navloop/recorder"
+from msgs_py.contract import (
+    CLOCK,
+    DIAGNOSTICS,
+    PUBLISHES,
+    RECORDER,
+    ROLES,
+    SIM_CLOCK,
+    SPACECRAFT_TOPICS,
+    SUBSCRIBES,
+    producer_of,
+    progress_topic,
+    topic_name,
+)
 
 
 @dataclass
@@ -57,17 +51,6 @@ def _param(value: object) -> str:
     return str(value)
 
 
-def producer_of(topic: str) -> str:
-    """The node that publishes a contract topic in a live run (``/mms1/gps/pseudoranges`` -> ``/mms1/navigator``)."""
-    if topic == CLOCK.name:
-        return SIM_CLOCK
-    sc, _, rel = topic.strip("/").partition("/")
-    for role, topics in PUBLISHES.items():
-        if rel in topics:
-            return f"/{sc}/{role}"
-    raise KeyError(f"{topic}: not a topic a navloop node publishes")
-
-
 def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> list[Process]:
     out = []
     for sc in spacecraft:
@@ -77,7 +60,7 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> l
             )
             out.append(
                 Process(
-                    f"nodes.{role}",
+                    f"nodes.roles.{role}",
                     f"/{sc}/{role}",
                     f"/{sc}",
                     publishes=[f"/{sc}/{t}" for t in (*PUBLISHES[role], DIAGNOSTICS.name)],
@@ -91,7 +74,7 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> l
 def recorder(spacecraft: list[str], bag_dir: str, producers: list[str]) -> Process:
     topics = recorded_topics(spacecraft)
     return Process(
-        "nodes.recorder",
+        "nodes.roles.recorder",
         RECORDER,
         "/navloop",
         {"bag": bag_dir, "nodes": producers, "topics": topics},
@@ -132,7 +115,7 @@ def build_graph(
     names = [p.name for p in nodes]
     watched = [*names, RECORDER]
     driver = Process(
-        "nodes.simclock",
+        "nodes.roles.sim_clock",
         SIM_CLOCK,
         "/navloop",
         {"nodes": watched, "rate": float(rate)},

@@ -10,8 +10,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from nodes.launch.graph import SIM_CLOCK, Process
-from nodes.rosenv import child_env
+from msgs_py.contract import SIM_CLOCK
+from nodes.launch.graph import Process
+from nodes.rosenv import child_env, init_rclpy
 
 STATUS_PERIOD_S = 2.0
 
@@ -107,11 +108,11 @@ class Supervisor:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from nodes.launch.graph import progress_topic
+        from msgs_py.contract import progress_topic
         from nodes.sim.qos import reliable_keep_all
 
         os.environ["ROS_DOMAIN_ID"] = self.env["ROS_DOMAIN_ID"]  # this process listens on the run's domain
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
+        init_rclpy(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
         node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 

@@ -17,16 +17,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
+from msgs_py.records import Progress
+
 NEVER = float("-inf")
-
-
-@dataclass(frozen=True)
-class Progress:
-    node: str  # the producer's full node name, e.g. "/mms1/truth_world"
-    t: float  # watermark, model seconds
-    published: Mapping[str, int]  # full topic name -> messages published so far
-    done: bool = False  # the producer has published everything it ever will
-    run: str = ""  # the run it belongs to (the launcher's run id): another run's records are an error
 
 
 @dataclass

@@ -19,20 +19,16 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-from msgs_py.contract import DIAGNOSTICS, PROGRESS
+from msgs_py.contract import DIAGNOSTICS, PROGRESS, progress_topic
 from msgs_py.convert import CdrCodec
+from msgs_py.records import Progress
 from nodes.errors import UserError
-from nodes.sim.flow import Inbox, Progress, Watermarks
+from nodes.rosenv import init_rclpy
+from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
 
 READY_T = -1.0e9  # the announced watermark before the first input (model seconds)
 PROGRESS_INTERVAL_S = 0.02  # wall-clock seconds between two progress records of a node, at most
-
-
-def progress_topic(node_name: str) -> str:
-    """Each node's progress records go on ``<node>/progress`` (e.g. ``/mms1/geons/progress``), so
-    that only its consumers, the clock driver and the recorder receive them."""
-    return f"{node_name}/progress"
 
 
 class ForeignRunError(UserError):
@@ -88,7 +84,9 @@ class SimNode:
         }
         self.scenario = self._load_scenario(self.param["scenario"])
         self.seed = self.scenario.seed if self.param["seed"] < 0 else int(self.param["seed"])
-        self.codec = CdrCodec(self.scenario.epoch)  # messages as CDR bytes: publish(bytes), raw subscriptions
+        self.codec = CdrCodec(
+            self.scenario.epoch.ros_stamp()
+        )  # messages as CDR bytes: publish(bytes), raw subscriptions
         qos = reliable_keep_all()
         self.publishers = {
             t: self.node.create_publisher(self._type(ty), t, qos)
@@ -267,7 +265,7 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     from rclpy.executors import ExternalShutdownException
 
     argv = list(sys.argv if argv is None else argv)
-    rclpy.init(args=argv)
+    init_rclpy(args=argv)
     node = None
     try:
         node = cls(argv)

@@ -9,7 +9,7 @@ after it joined, not the past: replay the bag for history.
 
 from __future__ import annotations
 
-from nodes.recorder.bag import Qos
+from nodes.bag.writer import Qos
 
 RECORDED_QOS = Qos(reliability="reliable", durability="volatile", history="keep_all", depth=0)
 

@@ -20,9 +20,9 @@ def test_state_clouds_decode_whatever_their_field_order() -> None:
     (same names) reads back to the same values."""
     from rosbags.typesys import Stores, get_typestore
 
-    typed = Codec(EPOCH, MessageTypes.rosbags())
+    typed = Codec(EPOCH.ros_stamp(), MessageTypes.rosbags())
     store = get_typestore(Stores.ROS2_JAZZY)
-    raw = CdrCodec(EPOCH)
+    raw = CdrCodec(EPOCH.ros_stamp())
     rng = np.random.default_rng(5)
     est = Estimate(90.0, rng.normal(size=9), np.diag(np.arange(1.0, 10.0)), 3, 1)
     reversed_dtype = np.dtype([(n, GEONS_STATE_DTYPE[n]) for n in reversed(GEONS_STATE_DTYPE.names)])

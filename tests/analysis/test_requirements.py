@@ -91,7 +91,7 @@ def _load(name: str) -> dict:
 
 
 def test_table5_sweep_file() -> None:
-    from nodes.truth_world.uso_clock import TABLE5_CASES
+    from nodes.roles.truth_world.uso_clock import TABLE5_CASES
 
     spec = _load("table5_clock.yaml")
     assert spec["base"] == "../phase2b_30km_mms1.yaml"
@@ -108,7 +108,7 @@ def test_table5_sweep_file() -> None:
     ],
 )
 def test_table7_sweep_files(name: str, base: str) -> None:
-    from nodes.gnc_averager.accelerometer import _TABLE7_FIELDS, TABLE7_CASES, AccelerometerParams
+    from nodes.roles.gnc_averager.accelerometer import _TABLE7_FIELDS, TABLE7_CASES, AccelerometerParams
 
     spec = _load(name)
     assert spec["base"] == base and len(spec["cases"]) == 8

@@ -24,8 +24,8 @@ from geons_oracle import PointMass  # noqa: E402
 from geons_sim import RE, elliptic_state, simulate_set, truth_arc  # noqa: E402
 
 from nodes.astro.constants import C_LIGHT  # noqa: E402
-from nodes.geons import GeonsConfig, GeonsFilter, perturbed_initial_state  # noqa: E402
 from nodes.rng import component_rng  # noqa: E402
+from nodes.roles.geons import GeonsConfig, GeonsFilter, perturbed_initial_state  # noqa: E402
 
 DAYS, STEP, WINDOW_RE, MAX_SV = 6.0, 30.0, 8.0, 8
 

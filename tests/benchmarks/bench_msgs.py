@@ -16,9 +16,9 @@ from msgs_py import cdr
 from msgs_py.contract import FRAME_ID
 from msgs_py.convert import CLOCK_DTYPE, Codec, Estimate
 from msgs_py.pointcloud import unpack
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 from msgs_py.types import MessageTypes, rosbags_typestore
 from nodes.astro.time import Epoch
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
 T = 86400.125
@@ -112,11 +112,11 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
 
 def main() -> None:
     store = rosbags_typestore()
-    bags = Codec(EPOCH, MessageTypes.rosbags())
+    bags = Codec(EPOCH.ros_stamp(), MessageTypes.rosbags())
     try:
         from rclpy.serialization import deserialize_message, serialize_message
 
-        live = Codec(EPOCH, MessageTypes.rclpy())
+        live = Codec(EPOCH.ros_stamp(), MessageTypes.rclpy())
     except ImportError:
         live = None
     print("CPU us per message (best of 5)")

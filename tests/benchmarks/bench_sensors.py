@@ -18,11 +18,15 @@ from nodes.astro.ephemeris import sun_moon_positions
 from nodes.astro.frames import EarthRotation
 from nodes.astro.srp import shadow_fraction
 from nodes.astro.time import Epoch
-from nodes.gnc_averager.accelerometer import AccelerometerErrorModel, AccelerometerParams, averaging_marks
-from nodes.navigator.constellation import GpsConstellation
-from nodes.navigator.receiver import ECLIPTIC_NORTH_EME2000, NavigatorReceiver, ReceiverConfig
 from nodes.rng import component_rng
-from nodes.truth_world.uso_clock import UsoClockParams, UsoTruthClock, umbra_intervals
+from nodes.roles.gnc_averager.accelerometer import (
+    AccelerometerErrorModel,
+    AccelerometerParams,
+    averaging_marks,
+)
+from nodes.roles.navigator.constellation import GpsConstellation
+from nodes.roles.navigator.receiver import ECLIPTIC_NORTH_EME2000, NavigatorReceiver, ReceiverConfig
+from nodes.roles.truth_world.uso_clock import UsoClockParams, UsoTruthClock, umbra_intervals
 
 SEED, SC = 2015, "mms1"
 DAYS = 6.0

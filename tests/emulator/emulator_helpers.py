@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from msgs_py.contract import PROGRESS
-from nodes.replay.bagread import raw_messages
+from nodes.bag.reader import raw_messages
 
 SCENARIO = Path(__file__).with_name("short_mms1.yaml")
 

@@ -8,7 +8,7 @@ import pytest
 import yaml
 from mcap.reader import make_reader
 
-from nodes.recorder.msgdefs import message_definition, msg_text, type_hash
+from nodes.bag.msgdefs import message_definition, msg_text, type_hash
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 

@@ -10,8 +10,8 @@ from emulator_helpers import SCENARIO
 
 from msgs_py.convert import Codec
 from msgs_py.types import rosbags_typestore
+from nodes.bag.reader import raw_messages
 from nodes.launch.batch import run_models
-from nodes.replay.bagread import raw_messages
 from nodes.scenario import load_scenario
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -20,7 +20,7 @@ pytestmark = [pytest.mark.ros, pytest.mark.slow]
 def test_geons_state_equals_the_batch_run(base_run: Path) -> None:
     scenario = load_scenario(SCENARIO)
     batch = run_models(scenario, "mms1")
-    codec, store = Codec(scenario.epoch), rosbags_typestore()
+    codec, store = Codec(scenario.epoch.ros_stamp()), rosbags_typestore()
     recorded = [
         codec.from_geons_state(store.deserialize_cdr(data, msgtype))
         for _, msgtype, _, data in raw_messages(base_run, {"/mms1/geons/state"})

@@ -123,7 +123,7 @@ def test_kill_9_of_the_recorder_is_recoverable(tmp_path: Path) -> None:
     proc = _start_long_run(out)
     _wait_for_messages(out)
     pid = subprocess.run(
-        ["pgrep", "-f", f"nodes.recorder.*bag:={out}"], capture_output=True, text=True
+        ["pgrep", "-f", f"nodes.roles.recorder.*bag:={out}"], capture_output=True, text=True
     ).stdout.split()
     assert len(pid) == 1
     os.kill(int(pid[0]), signal.SIGKILL)

@@ -7,10 +7,10 @@ import math
 
 import numpy as np
 
+from msgs_py.records import PseudorangeSet
 from nodes.astro.constants import C_LIGHT, MU_EARTH
-from nodes.geons.config import GeonsConfig
-from nodes.geons.measurement import min_ray_height, pseudorange_model
-from nodes.records import PseudorangeSet
+from nodes.roles.geons.config import GeonsConfig
+from nodes.roles.geons.measurement import min_ray_height, pseudorange_model
 
 
 class PointMass:

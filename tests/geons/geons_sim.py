@@ -1,5 +1,5 @@
 """Simple simulated GPS pseudoranges for the GEONS tests (test-only; the real receiver model lives in
-nodes/navigator/).
+nodes/roles/navigator/).
 
 Constellation: the nominal 24-slot GPS reference (GPS SPS Performance Standard 2001, Table 3-1, as
 listed in the project's facts file): circular orbits, a = 26 559.7 km, i = 55°, six planes with the RAANs
@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
+from msgs_py.records import PSEUDORANGE_DTYPE, PseudorangeSet
 from nodes.astro.constants import C_LIGHT, MU_EARTH, R_EARTH
-from nodes.geons.measurement import min_ray_height
-from nodes.records import PSEUDORANGE_DTYPE, PseudorangeSet
+from nodes.roles.geons.measurement import min_ray_height
 
 GPS_A = 26_559_700.0  # m
 GPS_INC = math.radians(55.0)

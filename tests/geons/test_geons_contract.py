@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from nodes.geons import NAV9, RESIDUAL_DTYPE
+from nodes.roles.geons import NAV9, RESIDUAL_DTYPE
 
 convert = pytest.importorskip("msgs_py.convert", exc_type=ImportError)
 

@@ -11,19 +11,19 @@ from geons_oracle import JosephEKF, PointMass, process_noise
 from geons_sim import RE, elliptic_state, measurement_sets, simulate_set, truth_arc
 from scipy import stats
 
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 from nodes.astro.constants import C_LIGHT
-from nodes.geons import (
+from nodes.rng import component_rng
+from nodes.roles.geons import (
     GeonsConfig,
     GeonsFilter,
     LateAccelerationError,
     initial_covariance,
     perturbed_initial_state,
 )
-from nodes.geons.outputs import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
-from nodes.geons.ud import ud_to_cov
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from nodes.rng import component_rng
-from nodes.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
+from nodes.roles.geons.outputs import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
+from nodes.roles.geons.ud import ud_to_cov
+from nodes.roles.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
 
 DYN = PointMass()
 TRUTH_CLOCK = np.array([3.6343e-3, 1.54e-10, 2.0e-15])  # s, s/s, s/s^2 (seed 000 Table 4, truth)
@@ -297,7 +297,7 @@ def test_config_from_dict_accepts_scenario_values():
 
 def test_layout_extends_with_a_further_state():
     """A 10th state (a constant, uncorrelated) leaves the 9 navigation states' results unchanged."""
-    from nodes.geons.state import NAV9, StateLayout
+    from nodes.roles.geons.state import NAV9, StateLayout
 
     layout = StateLayout(
         [(b.name, b.output_names, b.to_output) for b in NAV9.blocks.values()] + [("cr", ("cr",), 1.0)]

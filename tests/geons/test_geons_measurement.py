@@ -8,7 +8,7 @@ from geons_oracle import PointMass
 from geons_sim import elliptic_state, gps_positions
 
 from nodes.astro.constants import C_LIGHT, R_EARTH
-from nodes.geons.measurement import min_ray_height, pseudorange_model
+from nodes.roles.geons.measurement import min_ray_height, pseudorange_model
 
 
 def _state(bias_s=3.0e-3):

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from geons_sim import RE, elliptic_state
 
-from nodes.geons import GeonsConfig, GeonsFilter, perturbed_initial_state
 from nodes.rng import component_rng
+from nodes.roles.geons import GeonsConfig, GeonsFilter, perturbed_initial_state
 
 N_EPOCHS = 9600  # 80 h from 7.5 Re inbound: perigee (~3 h), 2.5 days without GPS, the next perigee (~70 h)
 PASS1 = 480  # the first 4 h: through the first perigee
@@ -25,9 +25,9 @@ def _simulate(n_epochs, burns=()):
         from nodes.astro.propagators import OnboardDynamics, TruthPropagator, TruthSpacecraft
         from nodes.astro.spacecraft import SpacecraftProperties
         from nodes.astro.time import Epoch
-        from nodes.navigator.constellation import GpsConstellation
-        from nodes.navigator.receiver import NavigatorReceiver, ReceiverConfig
-        from nodes.truth_world.uso_clock import UsoClockParams, UsoTruthClock
+        from nodes.roles.navigator.constellation import GpsConstellation
+        from nodes.roles.navigator.receiver import NavigatorReceiver, ReceiverConfig
+        from nodes.roles.truth_world.uso_clock import UsoClockParams, UsoTruthClock
 
         epoch = Epoch.from_iso("2019-03-01T00:00:00", "UTC")
         dyn = OnboardDynamics(onboard_default(), SpacecraftProperties(srp_area_m2=2.02), epoch)
@@ -112,8 +112,8 @@ def test_maneuver_with_gnc_averages_stays_consistent():
     """A 2 m/s formation-maintenance-size burn outbound at 5.7 Re (few GPS SVs after it): with the 10-s
     averages (knowledge error 20 um/s^2 per axis and average, the covariance they carry) the error
     stays within its covariance and nothing is edited; ignoring them, the filter is km off and edits."""
+    from msgs_py.records import AveragedAcceleration
     from nodes.astro.maneuvers import FiniteBurn
-    from nodes.records import AveragedAcceleration
 
     burn = FiniteBurn(18000.0, 500.0, 4.5, 200.0, np.array([0.0, 1.0, 0.0]), "vnb")
     dyn, states, clock, sets, truth = _simulate(1200, [burn])

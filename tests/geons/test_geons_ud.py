@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodes.geons.ud import bierman_update, innovation_variance, thornton_update, ud_factor, ud_to_cov
+from nodes.roles.geons.ud import bierman_update, innovation_variance, thornton_update, ud_factor, ud_to_cov
 
 
 def _random_spd(rng, n, spread=6.0):

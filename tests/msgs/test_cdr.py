@@ -23,9 +23,9 @@ from msgs_py.convert import (
     Codec,
     Estimate,
 )
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 from msgs_py.types import MessageTypes, rosbags_typestore
 from nodes.astro.time import Epoch
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
 STORE = rosbags_typestore()
@@ -121,7 +121,7 @@ class Backend:
     def __init__(self, name: str) -> None:
         self.name = name
         self.types = MessageTypes.rclpy() if name == "rclpy" else MessageTypes.rosbags()
-        self.codec = Codec(EPOCH, self.types)
+        self.codec = Codec(EPOCH.ros_stamp(), self.types)
 
     def serialize(self, msg, typ: str) -> bytes:
         if self.name == "rclpy":

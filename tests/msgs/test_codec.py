@@ -7,9 +7,9 @@ import pytest
 
 from msgs_py.contract import SPACECRAFT_TOPICS, split_topic, topic_name
 from msgs_py.convert import Codec, Estimate
+from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 from msgs_py.types import MessageTypes, rosbags_typestore
 from nodes.astro.time import Epoch
-from nodes.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
 rng = np.random.default_rng(3)
@@ -56,15 +56,15 @@ def _roundtrips(codec: Codec) -> None:
 
 
 def test_rosbags_roundtrip() -> None:
-    _roundtrips(Codec(EPOCH, MessageTypes.rosbags()))
+    _roundtrips(Codec(EPOCH.ros_stamp(), MessageTypes.rosbags()))
 
 
 @pytest.mark.ros
 def test_rclpy_roundtrip_and_cross_decoding() -> None:
     from rclpy.serialization import serialize_message
 
-    _roundtrips(Codec(EPOCH, MessageTypes.rclpy()))
-    live = Codec(EPOCH, MessageTypes.rclpy())
+    _roundtrips(Codec(EPOCH.ros_stamp(), MessageTypes.rclpy()))
+    live = Codec(EPOCH.ros_stamp(), MessageTypes.rclpy())
     store = rosbags_typestore()
     ps = _pset()
     cdr = serialize_message(live.pseudoranges(ps))
@@ -77,7 +77,7 @@ def test_rclpy_roundtrip_and_cross_decoding() -> None:
 
 
 def test_stamps_are_gps_seconds_since_1970_and_exact() -> None:
-    codec = Codec(EPOCH)
+    codec = Codec(EPOCH.ros_stamp())
     sec, ns = codec.stamp_parts(0.0)
     assert sec == round(EPOCH.gps_seconds()) + 315964800 and ns == 0
     for t in (0.0, 10.0, 29.999999999, 518400.0, 1e-9):

@@ -8,7 +8,11 @@ import math
 import numpy as np
 import pytest
 
-from nodes.gnc_averager.accelerometer import AccelerometerErrorModel, AccelerometerParams, averaging_marks
+from nodes.roles.gnc_averager.accelerometer import (
+    AccelerometerErrorModel,
+    AccelerometerParams,
+    averaging_marks,
+)
 
 A_TRUE = np.array([3.0e-3, -1.0e-3, 0.5e-3])  # m/s^2, a constant thrust
 NORMAL = np.array([0.0, 0.0, 1.0])

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from nodes.astro.constants import R_EARTH
-from nodes.navigator.antenna import gps_transmit_gain_dbi, toroidal_receive_gain_dbi
-from nodes.navigator.link_budget import cn0_dbhz
-from nodes.navigator.receiver import ReceiverConfig
-from nodes.navigator.visibility import off_boresight_rad, ray_clear, ray_height_m, spin_plane_angle_rad
+from nodes.roles.navigator.antenna import gps_transmit_gain_dbi, toroidal_receive_gain_dbi
+from nodes.roles.navigator.link_budget import cn0_dbhz
+from nodes.roles.navigator.receiver import ReceiverConfig
+from nodes.roles.navigator.visibility import off_boresight_rad, ray_clear, ray_height_m, spin_plane_angle_rad
 
 A_GPS = 26_559_700.0
 

@@ -12,8 +12,8 @@ from scipy.optimize import brentq
 from nodes.astro.constants import C_LIGHT, MU_EARTH, RE
 from nodes.astro.frames import EarthRotation
 from nodes.astro.time import Epoch
-from nodes.navigator.constellation import GpsConstellation
-from nodes.navigator.receiver import ECLIPTIC_NORTH_EME2000, NavigatorReceiver, ReceiverConfig
+from nodes.roles.navigator.constellation import GpsConstellation
+from nodes.roles.navigator.receiver import ECLIPTIC_NORTH_EME2000, NavigatorReceiver, ReceiverConfig
 
 CLOCK = (3.6343e-3, 1.54e-10, 2.0e-15)  # Table 4 initial bias, drift, drift rate
 EPOCH = Epoch.from_iso("2015-09-01T00:00:00", "UTC")

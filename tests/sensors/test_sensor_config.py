@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from nodes.gnc_averager.accelerometer import AccelerometerParams
-from nodes.navigator.constellation import gps_options
-from nodes.navigator.receiver import ReceiverConfig
-from nodes.truth_world.uso_clock import UsoClockParams
+from nodes.roles.gnc_averager.accelerometer import AccelerometerParams
+from nodes.roles.navigator.constellation import gps_options
+from nodes.roles.navigator.receiver import ReceiverConfig
+from nodes.roles.truth_world.uso_clock import UsoClockParams
 
 
 def test_table_cases_and_overrides() -> None:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from nodes.truth_world.uso_clock import (
+from nodes.roles.truth_world.uso_clock import (
     TABLE5_CASES,
     UsoClockParams,
     UsoTruthClock,

@@ -1,3 +1,0 @@
-from nodes.geons.node import main
-
-raise SystemExit(main())

@@ -1,3 +1,0 @@
-from nodes.gnc_averager.node import main
-
-raise SystemExit(main())

@@ -1,3 +1,0 @@
-from nodes.navigator.node import main
-
-raise SystemExit(main())

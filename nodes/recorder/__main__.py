@@ -1,3 +1,0 @@
-from nodes.recorder.node import main
-
-raise SystemExit(main())

@@ -1,3 +1,0 @@
-from nodes.replay.node import main
-
-raise SystemExit(main())

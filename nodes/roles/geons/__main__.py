@@ -1,0 +1,3 @@
+from nodes.roles.geons.node import main
+
+raise SystemExit(main())

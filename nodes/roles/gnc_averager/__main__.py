@@ -1,0 +1,3 @@
+from nodes.roles.gnc_averager.node import main
+
+raise SystemExit(main())

@@ -1,0 +1,3 @@
+from nodes.roles.navigator.node import main
+
+raise SystemExit(main())

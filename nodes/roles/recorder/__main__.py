@@ -1,0 +1,3 @@
+from nodes.roles.recorder.node import main
+
+raise SystemExit(main())

@@ -1,0 +1,3 @@
+from nodes.roles.replay.node import main
+
+raise SystemExit(main())

@@ -1,0 +1,135 @@
+"""``navloop replay BAG``: republish a bag; ``--rerun geons``: a fresh estimator on its recorded inputs."""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+from pathlib import Path
+
+from msgs_py.contract import GEONS_ODOM, GEONS_RESIDUALS, GEONS_STATE, RECORDER, producer_of
+
+RERUNNABLE = ("geons",)
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("bag", type=Path, help="bag directory written by navloop run")
+    parser.add_argument("--topics", nargs="+", help="republish only these topics (default: all)")
+    parser.add_argument(
+        "--rate", type=float, default=0.0, help="pace at RATE x real time (default: as fast as possible)"
+    )
+    parser.add_argument(
+        "--rerun", choices=RERUNNABLE, help="run this node afresh on the bag's inputs, record a new bag"
+    )
+    parser.add_argument(
+        "--out", type=Path, help="with --rerun: run directory (default bags/<bag>-rerun-<UTC time>)"
+    )
+    parser.add_argument("--quiet", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    from nodes.bag.reader import custom_data
+
+    meta = custom_data(args.bag)  # also checks that BAG is a readable bag
+    if args.rerun:
+        return _rerun(args, meta)
+    return _replay(args)
+
+
+def _replay(args: argparse.Namespace) -> int:
+    import subprocess
+    import sys
+
+    from nodes.launch.graph import Process
+    from nodes.rosenv import child_env
+    from nodes.scenario import load_scenario
+
+    scenario_file = _scenario_file(args.bag, Path(args.bag) / ".replay-scenario.yaml")
+    load_scenario(scenario_file)
+    params = {"scenario": str(scenario_file), "bag": str(Path(args.bag).resolve()), "rate": float(args.rate)}
+    if args.topics:
+        params["topics"] = list(args.topics)
+    proc = Process("nodes.roles.replay", "/navloop/replay", "/navloop", params)
+    print(f"navloop replay: {args.bag} ({'all topics' if not args.topics else ', '.join(args.topics)})")
+    return subprocess.call(proc.argv(sys.executable), env=child_env())
+
+
+def _scenario_file(bag: Path, path: Path) -> Path:
+    from nodes.bag.reader import custom_data
+    from nodes.errors import UserError
+
+    text = custom_data(bag).get("navloop.scenario")
+    if not text:
+        raise UserError(f"{bag}: metadata.yaml custom_data has no navloop.scenario (not a navloop bag?)")
+    path.write_text(text)
+    return path.resolve()
+
+
+def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
+    from nodes.bag.reader import topic_types
+    from nodes.launch.command import report_run, supervise
+    from nodes.launch.graph import Process, recorder, spacecraft_nodes, wire
+    from nodes.scenario import load_scenario
+
+    stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
+    out = args.out or Path("bags") / f"{Path(args.bag).name}-rerun-{stamp}"
+    out.mkdir(parents=True, exist_ok=False)
+    scenario_file = _scenario_file(args.bag, out / "scenario.yaml")
+    scenario = load_scenario(scenario_file)
+    seed = int(meta.get("navloop.seed", scenario.seed))
+    rerun = spacecraft_nodes(scenario.names, (args.rerun,))
+    replaced = {GEONS_STATE.name, GEONS_ODOM.name, GEONS_RESIDUALS.name}
+    inputs = [
+        t
+        for t in topic_types(args.bag)
+        if not t.endswith("/diagnostics") and t.split("/", 2)[-1] not in replaced
+    ]
+    names = [p.name for p in rerun]
+    replay = Process(
+        "nodes.roles.replay",
+        "/navloop/replay",
+        "/navloop",
+        {"bag": str(Path(args.bag).resolve()), "topics": inputs, "nodes": [*names, RECORDER]},
+        publishes=inputs,
+        watches=[*names, RECORDER],
+        speaks_for=sorted({producer_of(t) for t in inputs}),
+    )
+    speakers = replay.speaks_for
+    graph = wire(
+        [recorder(scenario.names, str(out.resolve()), [*names, *speakers]), *rerun, replay],
+        str(scenario_file),
+        seed,
+    )
+    print(f"navloop replay --rerun {args.rerun}: {args.bag} -> {out}")
+    outcome = supervise(graph, out, scenario, args.quiet)
+    rc = report_run(out, outcome, str(args.bag), seed)
+    if rc == 0:
+        same, detail = compare_topics(
+            Path(args.bag), out, [f"/{sc}/{t}" for sc in scenario.names for t in sorted(replaced)]
+        )
+        print(f"{args.rerun} output identical to the original run: {'yes' if same else 'NO'} ({detail})")
+        (out / "rerun.json").write_text(
+            json.dumps({"original": str(args.bag), "identical": same, "detail": detail})
+        )
+        rc = 0 if same else 3
+    return rc
+
+
+def compare_topics(bag_a: Path, bag_b: Path, topics: list[str]) -> tuple[bool, str]:
+    """Whether two bags hold byte-identical messages, in order, on ``topics``."""
+    from nodes.bag.reader import raw_messages
+
+    def per_topic(bag: Path) -> dict[str, list[bytes]]:
+        out: dict[str, list[bytes]] = {t: [] for t in topics}
+        for topic, _, _, data in raw_messages(bag, set(topics)):
+            out[topic].append(bytes(data))
+        return out
+
+    a, b = per_topic(bag_a), per_topic(bag_b)
+    for t in topics:
+        if len(a[t]) != len(b[t]):
+            return False, f"{t}: {len(a[t])} vs {len(b[t])} messages"
+        for k, (x, y) in enumerate(zip(a[t], b[t], strict=True)):
+            if x != y:
+                return False, f"{t}: message {k} differs"
+    return True, f"{sum(len(v) for v in a.values())} messages on {len(topics)} topics"

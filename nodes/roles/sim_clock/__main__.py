@@ -1,0 +1,3 @@
+from nodes.roles.sim_clock.node import main
+
+raise SystemExit(main())

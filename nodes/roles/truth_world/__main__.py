@@ -1,0 +1,3 @@
+from nodes.roles.truth_world.node import main
+
+raise SystemExit(main())

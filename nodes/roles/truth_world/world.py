@@ -1,0 +1,57 @@
+"""The truth world of one spacecraft (pure model, no ROS): true orbit, true thrust and true USO clock.
+
+The orbit comes from the truth propagator (dense output, so any output step costs nothing extra);
+the clock from the USO model with its umbra events placed where the true orbit is in the Earth's umbra.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from nodes.astro.ephemeris import sun_moon_positions
+from nodes.astro.propagators import TruthPropagator
+from nodes.astro.srp import shadow_fraction
+from nodes.rng import component_rng
+from nodes.roles.truth_world.uso_clock import UsoClockParams, UsoTruthClock, umbra_intervals
+
+SHADOW_SAMPLE_S = 10.0  # umbra boundaries are located to this resolution
+SUN_CHUNK_S = 3600.0  # one Sun position per hour of shadow samples (the Sun moves 0.04 deg per hour)
+
+
+class TruthWorld:
+    """``orbit(t)``, ``thrust(t0, t1)`` and ``clock(t)`` of one spacecraft of a scenario."""
+
+    def __init__(self, scenario, spacecraft: str, seed: int | None = None) -> None:
+        self.scenario = scenario
+        self.sc = scenario.spacecraft_named(spacecraft)
+        seed = scenario.seed if seed is None else seed
+        self.propagator = TruthPropagator(scenario.epoch, scenario.truth_force_model, [self.sc])
+        self.propagator.propagate(scenario.duration_s)
+        params: UsoClockParams = scenario.model_params(spacecraft, "uso_clock")
+        self.umbra = self._umbra_intervals()
+        self.uso = UsoTruthClock(params, component_rng(seed, spacecraft, "uso_clock"), self.umbra)
+
+    def _umbra_intervals(self) -> list[tuple[float, float]]:
+        t = np.arange(0.0, self.scenario.duration_s + SHADOW_SAMPLE_S, SHADOW_SAMPLE_S)
+        r = self.propagator.states(t)[0, :, :3]
+        chunk = (t // SUN_CHUNK_S).astype(int)
+        sun, _ = sun_moon_positions(self.scenario.epoch, (np.unique(chunk) + 0.5) * SUN_CHUNK_S, "de421")
+        shadow = np.empty(len(t))
+        for k, r_sun in zip(np.unique(chunk), sun, strict=True):
+            sel = chunk == k
+            shadow[sel] = shadow_fraction(r[sel], r_sun)
+        return umbra_intervals(t, shadow)
+
+    def orbit(self, t: np.ndarray) -> np.ndarray:
+        """(N, 6) true EME2000 position (m) and velocity (m/s) at model times t."""
+        return self.propagator.states(np.atleast_1d(np.asarray(t, float)))[0]
+
+    def thrust(self, t0: float, t1: float) -> np.ndarray | None:
+        """Mean true thrust acceleration over [t0, t1] (EME2000, m/s^2), None when no burn overlaps it."""
+        if not any(b.start_s < t1 and b.end_s > t0 for b in self.sc.burns):
+            return None
+        return self.propagator.mean_thrust_accel(0, t0, t1)
+
+    def clock(self, t: np.ndarray) -> np.ndarray:
+        """(N, 3) true receiver clock [bias s, drift s/s, drift rate s/s^2] at model times t."""
+        return self.uso.states(np.atleast_1d(np.asarray(t, float)))

@@ -1,3 +1,0 @@
-from nodes.simclock.node import main
-
-raise SystemExit(main())

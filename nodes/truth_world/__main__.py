@@ -1,3 +1,0 @@
-from nodes.truth_world.node import main
-
-raise SystemExit(main())
