@@ -11,6 +11,8 @@ from __future__ import annotations
 import uuid
 from dataclasses import dataclass, field
 
+import yaml
+
 from msgs_py.contract import (
     CLOCK,
     DIAGNOSTICS,
@@ -48,6 +50,8 @@ def _param(value: object) -> str:
     if isinstance(value, list):  # a string array; [''] for an empty one (ROS cannot type [])
         value = value or [""]
         return "[" + ",".join(f"'{v}'" for v in value) + "]"
+    if isinstance(value, str) and not isinstance(yaml.safe_load(value or "''"), str):
+        return f"'{value}'"  # ROS reads the value as YAML: a run id of digits only would be an integer
     return str(value)
 
 
