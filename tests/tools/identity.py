@@ -16,7 +16,8 @@ Usage::
     python tests/tools/identity.py compare A/digests.json B/digests.json
 
 The bags are read with rosbags directly and the batch records by attribute, so the fingerprint does not
-depend on the navloop code it checks. ``compare`` prints one line per entry and exits 1 on a difference.
+depend on the navloop code it checks. It runs the checkout it lives in (its ``nodes`` first on the path,
+commands started in it), so a clone at another commit can be checked with any navloop environment. ``compare`` prints one line per entry and exits 1 on a difference.
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT))  # the checkout this file is in, also when another one is installed
 SCENARIOS = sorted((ROOT / "scenarios").glob("*.yaml"))
 LINCOV = sorted((ROOT / "scenarios" / "lincov").glob("*.yaml"))
 
