@@ -24,7 +24,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     ),
     "lincov": ("nodes.ground.command", "ground OD covariance analysis (batch lincov, consider parameters)"),
     "analyze": ("nodes.analysis.analyze_command", "errors vs truth, requirement verdicts, report, plots"),
-    "sweep": ("nodes.analysis.sweep_command", "run, analyse and summarise a sweep of scenario cases"),
+    "sweep": ("nodes.sweep.command", "run a sweep: cases x seeds, cached, local or on Dask; statistics"),
 }
 
 

@@ -162,27 +162,63 @@ def relative(pair_list: Sequence[PairSeries], mans: Sequence[Maneuver], path: Pa
     return _save(fig, path, right=0.86, bottom=0.11)
 
 
-def bars(labels: Sequence[str], values: Sequence[float | None], ylabel: str, title: str, path: Path) -> Path:
-    """Figures 12-14 and 19: one bar per case (missing values shown as 'failed')."""
+def bars(
+    labels: Sequence[str],
+    values: Sequence[float | None],
+    ylabel: str,
+    title: str,
+    path: Path,
+    low: Sequence[float | None] | None = None,
+    high: Sequence[float | None] | None = None,
+) -> Path:
+    """Figures 12-14 and 19: one bar per case (missing values shown as 'failed'), with error bars from
+    ``low`` to ``high`` when given (a sweep over seeds: the 5th and 95th percentiles)."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(max(6, 1.1 * len(labels)), 4.5))
     v = np.array([np.nan if x is None else x for x in values], float)
     x = np.arange(len(labels))
     ax.bar(x, np.nan_to_num(v), color="tab:blue")
-    for xi, vi in zip(x, v, strict=True):
+    top = v
+    if low is not None and high is not None:
+        lo = np.array([np.nan if a is None else a for a in low], float)
+        hi = np.array([np.nan if a is None else a for a in high], float)
+        ok = np.isfinite(v) & np.isfinite(lo) & np.isfinite(hi)
+        ax.errorbar(x[ok], v[ok], yerr=[v[ok] - lo[ok], hi[ok] - v[ok]], fmt="none", ecolor="k", capsize=4)
+        top = np.where(ok, hi, v)
+    for xi, vi, ti in zip(x, v, top, strict=True):
         ax.annotate(
             "failed" if np.isnan(vi) else f"{vi:.3g}",
-            (xi, 0 if np.isnan(vi) else vi),
+            (xi, 0 if np.isnan(vi) else ti),
             ha="center",
             va="bottom",
             fontsize=8,
             xytext=(0, 2),
             textcoords="offset points",
         )
-    if np.isfinite(v).sum() > 1 and _spans_decades(v[np.isfinite(v)]):
+    shown = np.concatenate([v, top])
+    if np.isfinite(shown).sum() > 1 and _spans_decades(shown[np.isfinite(shown)]):
         ax.set_yscale("log")
     ax.set_xticks(x, labels, rotation=30, ha="right")
     ax.set_ylabel(ylabel)
     ax.set_title(title)
     ax.grid(alpha=0.3, axis="y")
-    return _save(fig, path, bottom=0.2)
+    return _save(fig, path, bottom=0.2, top=0.88)
+
+
+def bands(panels: Sequence[tuple[str, np.ndarray, np.ndarray]], title: str, path: Path) -> Path:
+    """Monte Carlo bands over seeds, one panel per (y label, times s, (3, n) 5th/50th/95th percentiles):
+    the median as a line, the 5-95 % band shaded; log scale for a positive quantity spanning decades."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(len(panels), 1, figsize=(9, 3.2 * len(panels)), sharex=True, squeeze=False)
+    for ax, (ylabel, t, pct) in zip(axes[:, 0], panels, strict=True):
+        h = np.asarray(t) / HOUR
+        ax.fill_between(h, pct[0], pct[2], color="tab:blue", alpha=0.3, lw=0, label="5-95 %")
+        ax.plot(h, pct[1], color="tab:blue", lw=1.0, label="median")
+        if len(h) and (pct[0] > 0).all() and _spans_decades(pct[0], pct[2]):
+            ax.set_yscale("log")
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time from scenario start (h)")
+    axes[0, 0].set_title(title, fontsize=10)
+    return _save(fig, path, top=0.9)

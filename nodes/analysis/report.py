@@ -118,7 +118,7 @@ def _verdict_json(v: req.Verdict, epoch) -> dict[str, Any]:
 
 def analyze(
     bag: Bag,
-    out_dir: str | Path,
+    out_dir: str | Path | None,
     predictor: req.Predictor | None = None,
     mean_sma_fn: req.MeanSma | None = None,
     predict_every: float = req.DAY,
@@ -126,14 +126,16 @@ def analyze(
     jobs: int | None = None,
     settle_s: float = 0.0,
 ) -> dict[str, Any]:
-    """Analyse a decoded bag; writes report.json, report.md and the plots into out_dir; returns the report.
+    """Analyse a decoded bag; writes report.json, report.md and the plots into out_dir (nothing at all when
+    it is None); returns the report.
 
     Verdicts, maxima and consistency use the estimates from ``settle_s`` on (the filter's initial
     convergence excluded); the plots show everything. With ``jobs`` > 1 (default: the machine's cores)
     the plots and the predictions from the start epochs share a pool of ``jobs`` processes (a given
     ``predictor`` must then pickle)."""
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    out = None if out_dir is None else Path(out_dir)
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     series = list(bag.spacecraft.values())
     all_errs = [errors(s) for s in series]
     errs = [e.since(settle_s) for e in all_errs]
@@ -148,7 +150,7 @@ def analyze(
     with ProcessPoolExecutor(jobs) if jobs > 1 else contextlib.nullcontext() as pool:
         run = pool.submit if pool else _now  # plot tasks go to the pool, or are done here and now
         plotting = []
-        if make_plots:
+        if make_plots and out is not None:
             for s, e in zip(series, all_errs, strict=True):
                 plotting.append(run(_plot_spacecraft, out, s, e, mans[s.name]))
             plotting.append(run(_plot_pairs, out, req.pairs(all_errs), all_mans))
@@ -184,10 +186,15 @@ def analyze(
         "predictions": [_prediction_json(p) for p in preds],
         "plots": plot_files,
     }
-    text = json.dumps(report, indent=2, allow_nan=False, default=_json_default)
-    (out / "report.json").write_text(text + "\n")
-    (out / "report.md").write_text(markdown(report))
+    if out is not None:
+        (out / "report.json").write_text(report_json(report) + "\n")
+        (out / "report.md").write_text(markdown(report))
     return report
+
+
+def report_json(report: dict[str, Any]) -> str:
+    """report.json's text (numpy scalars as numbers; NaN is an error)."""
+    return json.dumps(report, indent=2, allow_nan=False, default=_json_default)
 
 
 def _prediction_json(p: req.Prediction) -> dict[str, Any]:

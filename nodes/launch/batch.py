@@ -28,6 +28,10 @@ class BatchRun:
     averages: list[AveragedAcceleration]
     outputs: list[GeonsOutput]
     seconds: dict[str, float] = field(default_factory=dict)  # model -> compute time
+    truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (n,) the truth steps, model s
+    truth_states: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (n, 6) EME2000 m, m/s
+    truth_clock: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (n, 3) s, s/s, s/s^2
+    thrust: list[np.ndarray | None] = field(default_factory=list)  # mean over the step ending at t, m/s^2
 
 
 def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
@@ -72,4 +76,4 @@ def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
             outputs += flt.process(psets[k])
     outputs += flt.propagate_to(scenario.duration_s)
     clock["geons"] = time.perf_counter() - t0
-    return BatchRun(psets, averages, outputs, clock)
+    return BatchRun(psets, averages, outputs, clock, steps, states, clocks, thrust)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -39,12 +40,15 @@ class Outcome:
         return [n for n, rc in self.exit_codes.items() if rc != 0]
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies, however it dies (no orphan nodes)."""
-    import ctypes
+_PR_SET_PDEATHSIG = 1
+_PRCTL = ctypes.CDLL(None, use_errno=True).prctl  # resolved here: the forked child only calls it
 
-    pr_set_pdeathsig = 1
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+
+def die_with_parent() -> None:
+    """In the child before exec (``preexec_fn``): SIGTERM when the parent dies, however it dies (no
+    orphans). No import and no library loading between fork and exec, which could deadlock in a parent
+    with threads (a Dask worker)."""
+    _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _cpu_s(pid: int) -> float:

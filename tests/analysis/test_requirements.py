@@ -122,7 +122,7 @@ def test_table7_sweep_files(name: str, base: str) -> None:
 
 def test_shipped_sweeps_load_against_their_base_scenarios() -> None:
     """Where the base scenario exists, every case merges and validates as a scenario."""
-    from nodes.analysis.sweep import case_scenario, load_sweep
+    from nodes.sweep.spec import case_scenario, load_sweep
 
     scenario = pytest.importorskip("nodes.scenario")
     checked = 0

@@ -1,16 +1,22 @@
 """A stand-in for ``navloop run`` in the sweep tests: CASE.yaml --seed N --out DIR -> a small synthetic bag.
 
 The clock error of the estimates scales with the case's ``uso_clock.case`` (x1 for "baseline", x100
-otherwise), so cases differ in the summary. It appends "<scenario name> <ROS_DOMAIN_ID>" to
-``calls.txt`` beside the case directories, and fails (exit 3, after writing a partial bag) for the case
-named in the environment variable FAKE_RUNNER_FAIL; it first sleeps a minute (to be interrupted) for the
-case named in FAKE_RUNNER_SLEEP.
+otherwise) and with the seed, so tasks differ in the summary. Environment:
+
+- FAKE_RUNNER_CALLS: a file to which each call appends "<scenario name> <seed> <ROS_DOMAIN_ID or ->";
+- FAKE_RUNNER_FAIL: the scenario name whose runs fail (exit 3, after writing a partial bag);
+- FAKE_RUNNER_SLEEP: the scenario name whose runs first touch "<calls>.sleeping", then sleep a minute
+  (to be interrupted);
+- FAKE_RUNNER_KILL_WORKER: the scenario name whose first run kills its parent (the sweep's worker)
+  with SIGKILL, as an out-of-memory kill would, then sleeps a minute (it should get SIGTERM at once, its
+  parent being dead); later runs (marker "<calls>.killed") go on normally.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -30,13 +36,19 @@ def main() -> int:
     p.add_argument("--out", type=Path, required=True)
     args = p.parse_args()
     scenario = yaml.safe_load(args.scenario.read_text())
-    case_dir = args.out.parent
-    with (case_dir.parent / "calls.txt").open("a") as f:
-        f.write(f"{scenario['name']} {os.environ.get('ROS_DOMAIN_ID')}\n")
+    calls = Path(os.environ["FAKE_RUNNER_CALLS"])
+    with calls.open("a") as f:
+        f.write(f"{scenario['name']} {args.seed} {os.environ.get('ROS_DOMAIN_ID', '-')}\n")
     if os.environ.get("FAKE_RUNNER_SLEEP") == scenario["name"]:
-        (case_dir / "sleeping").touch()
+        calls.with_suffix(".sleeping").touch()
         time.sleep(60.0)
-    scale = 1.0 if scenario["uso_clock"]["case"] == "baseline" else 100.0
+    killed = calls.with_suffix(".killed")
+    if os.environ.get("FAKE_RUNNER_KILL_WORKER") == scenario["name"] and not killed.exists():
+        killed.touch()
+        os.kill(os.getppid(), signal.SIGKILL)
+        time.sleep(60.0)  # the sweep's runner set SIGTERM on its parent's death: that ends this sleep
+        return 9
+    scale = 1.0 if scenario.get("uso_clock", {}).get("case", "baseline") == "baseline" else 100.0
     t_truth = np.arange(0.0, scenario["duration_s"] + 1.0, 10.0)
     t_est = np.arange(0.0, scenario["duration_s"] - 60.0, 60.0) + 3.6e-3
     a, e = 13.1 * RE, 0.9084
