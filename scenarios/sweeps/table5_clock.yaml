@@ -1,5 +1,5 @@
 # Seed 000, Table 5: baseline and successive USO clock-model variations on the Phase 2b 30-km MMS1 case.
-# Each case picks its Table 5 row through uso_clock.case (nodes/truth_world/uso_clock.py TABLE5_CASES).
+# Each case picks its Table 5 row through uso_clock.case (nodes/roles/truth_world/uso_clock.py TABLE5_CASES).
 # The seed "modified [GEONS's clock PNVRs] as necessary to ensure proper tuning"; here the filter's
 # process-noise rates follow the truth's noise levels in the noise cases (q1 = h0/2, q2 = 2 pi^2 h-2,
 # q3; Table 4), which is our reading of "proper tuning"; the aging (b1) and umbra (b3) cases keep the
