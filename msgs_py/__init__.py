@@ -1,6 +1,11 @@
-"""The one place that maps navloop's domain records to common_interfaces messages and back.
+"""The topic contract and the one place that maps navloop's domain records to common_interfaces messages.
 
-The same code reads rclpy messages live and ``rosbags`` messages from a bag (both expose the same
-attribute names); to build messages it takes a :class:`msgs_py.types.MessageTypes` — rclpy's classes in
-a node, a rosbags typestore when writing bags without a ROS runtime.
+- ``contract``: the table of topics (name, message type, producer and consumer roles, processing order,
+  codec methods), from which the launcher, the nodes, the batch runner, the recorder and the analysis
+  derive what they publish, subscribe to and read;
+- ``records``: the domain records, one per topic;
+- ``codec``: records <-> the messages' serialized CDR bytes (what nodes publish and bags hold);
+- ``cdr``: the CDR layouts of the message types, compiled from their ROS 2 Jazzy definitions.
+
+It imports nothing from ``nodes``.
 """

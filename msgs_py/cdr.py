@@ -27,9 +27,6 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from msgs_py.pointcloud import DATATYPES, DTYPES, select_fields
-from msgs_py.types import rosbags_typestore
-
 ENCAPSULATION = b"\x00\x01\x00\x00"  # XCDR1 (plain CDR), little-endian, no options
 _FORMATS = {
     "bool": "?",
@@ -49,6 +46,17 @@ _FORMATS = {
 _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<iI")
 _MAX_CACHED = 256  # entries kept per cache (shapes, remembered sequences, dtypes): a bound on growth
+# sensor_msgs/PointField datatype constants, and the numpy type of each
+DATATYPES = {"i1": 1, "u1": 2, "i2": 3, "u2": 4, "i4": 5, "u4": 6, "f4": 7, "f8": 8}
+DTYPES = {code: np.dtype("<" + kind) for kind, code in DATATYPES.items()}
+
+
+@cache
+def rosbags_typestore():
+    """The typestore of the message definitions navloop bags use (rosbags' ROS 2 Jazzy)."""
+    from rosbags.typesys import Stores, get_typestore
+
+    return get_typestore(Stores.ROS2_JAZZY)
 
 
 def _pad(pos: int, size: int) -> int:
@@ -371,7 +379,7 @@ def layout(type_name: str) -> Layout:
     """The compiled layout of a message type (``"nav_msgs/msg/Odometry"``)."""
     from rosbags.interfaces import Nodetype
 
-    store = _typestore()
+    store = rosbags_typestore()
     items: list = []
     scalars: tuple[list, list] = ([], [])
 
@@ -407,9 +415,6 @@ def layout(type_name: str) -> Layout:
     return Layout(type_name, items)
 
 
-_typestore = cache(rosbags_typestore)
-
-
 def encode(type_name: str, leaves: Sequence) -> bytes:
     return layout(type_name).encode(leaves)
 
@@ -428,6 +433,17 @@ def canonical(type_name: str, data: bytes) -> bytes:
 def decode_stamp(data: bytes) -> tuple[int, int]:
     """(sec, nanosec) of a message that starts with a ``builtin_interfaces/Time`` (a header or a clock)."""
     return _STAMP.unpack_from(data, 4)
+
+
+def select_fields(points: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """``points`` in the (packed) layout ``dtype``, after checking that each of its fields is there."""
+    missing = [n for n in dtype.names if n not in points.dtype.names]
+    if missing:
+        raise ValueError(f"PointCloud2 lacks field(s) {missing}; it has {list(points.dtype.names)}")
+    out = np.empty(len(points), dtype)
+    for name in dtype.names:
+        out[name] = points[name]
+    return out
 
 
 def _plain(v: Sequence[float]) -> Sequence[float]:
@@ -588,7 +604,7 @@ class PointCloud(NamedTuple):
 @lru_cache(maxsize=_MAX_CACHED)
 def _cloud_fields(dtype: np.dtype) -> tuple[Constant, np.dtype | None]:
     """PointCloud2 fields (name, offset, datatype, count) of a structured dtype, and its little-endian form
-    if it is not that already (as ``msgs_py.pointcloud.pack`` writes them)."""
+    if it is not that already."""
     fields = []
     for name in dtype.names or ():
         field_dtype, offset = dtype.fields[name][:2]
@@ -603,7 +619,8 @@ def _cloud_fields(dtype: np.dtype) -> tuple[Constant, np.dtype | None]:
 
 
 def encode_pointcloud2(sec: int, nanosec: int, frame_id: str, points: np.ndarray) -> bytes:
-    """One row of ``len(points)`` little-endian points, dense (as ``msgs_py.pointcloud.pack``)."""
+    """One row (height 1) of ``len(points)`` little-endian points packed with no padding, dense: the
+    data bytes are exactly ``points.tobytes()`` of a packed structured array."""
     if points.ndim != 1:
         raise ValueError(f"PointCloud2 points: a 1-D structured array is required, got shape {points.shape}")
     fields, little = _cloud_fields(points.dtype)
@@ -643,7 +660,7 @@ def _same_dtype(a: np.dtype, b: np.dtype) -> bool:
 
 def decode_pointcloud2(data: bytes, dtype: np.dtype | None = None) -> PointCloud:
     """The points as the structured array the fields describe, or, with ``dtype``, in that (packed) layout
-    after checking that every field of it is there (as ``msgs_py.pointcloud.unpack``)."""
+    after checking that every field of it is there."""
     sec, nanosec, frame_id, height, width, fields, big, step, _, raw, _ = layout(POINTCLOUD2).decode(data)
     described = _cloud_dtype(fields, big, step)
     if len(raw) < width * height * step:

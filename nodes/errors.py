@@ -1,9 +1,13 @@
-"""The one exception type for problems a user can fix (bad file, field or value).
+"""The exceptions for problems a user can fix (a bad file, field or value; something that is not a bag).
 
-It lives in its own module so that ``python -m nodes.cli`` (which loads the CLI module a second time,
-as ``__main__``) still catches the one class every module raises.
+They live in their own module so that ``python -m nodes.cli`` (which loads the CLI module a second time,
+as ``__main__``) still catches the classes every module raises.
 """
 
 
 class UserError(Exception):
     """Printed as one line naming the file, field and value; exit status 2. Never a traceback."""
+
+
+class BagError(UserError):
+    """The path is not a readable navloop bag (the message names the path and the problem)."""

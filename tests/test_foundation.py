@@ -37,7 +37,7 @@ def _range_seen_by(code: str) -> str:
 
 
 def test_processes_apply_the_default_and_imports_do_not() -> None:
-    assert _range_seen_by("import nodes.cli, nodes.sim.node, nodes.roles.geons.node") == "unset"
+    assert _range_seen_by("import nodes.cli, nodes.sim.node, nodes.roles.geons.model") == "unset"
     navloop_command = "import contextlib, nodes.cli\nwith contextlib.suppress(SystemExit): nodes.cli.main(['-h'])"
     assert _range_seen_by(navloop_command) == "LOCALHOST"
 

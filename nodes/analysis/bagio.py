@@ -1,40 +1,30 @@
 """Read a navloop bag into numpy time series, one set per spacecraft, through ``msgs_py``.
 
-Only the topics the analysis needs are decoded (truth/odom, truth/clock, truth/thrust, gps/pseudoranges,
-gnc/accel, geons/state). Times are model seconds since the scenario epoch (GPS scale), vectors EME2000, SI.
+The topics decoded are those the contract (``msgs_py.contract``) lists with the ``analysis`` among their
+consumers; each is decoded by its contract codec into its record. The analysis keeps the records of the
+topics it knows as :class:`SpacecraftSeries` columns (``COLUMNS``) and any other topic's records as they
+are (``Bag.records``). Times are model seconds since the scenario epoch (GPS scale), vectors EME2000, SI.
 The scenario epoch and the resolved scenario come from ``metadata.yaml``'s ``custom_data``
 (``navloop.epoch``: ISO text on the GPS scale; ``navloop.scenario``: the scenario as YAML text).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import yaml
 
 from msgs_py import contract
-from msgs_py.convert import N_STATE, CdrCodec, Estimate
-from msgs_py.records import AveragedAcceleration, PseudorangeSet
+from msgs_py.codec import Codec
+from msgs_py.records import N_STATE
 from nodes.astro.time import Epoch
-
-EPOCH_KEY = "navloop.epoch"
-SCENARIO_KEY = "navloop.scenario"
-# the topics decoded, and the SpacecraftSeries field holding their times
-_WANTED = {
-    contract.TRUTH_ODOM.name: "truth_t",
-    contract.TRUTH_CLOCK.name: "clock_t",
-    contract.TRUTH_THRUST.name: "thrust_t",
-    contract.PSEUDORANGES.name: "meas_t",
-    contract.GNC_ACCEL.name: "accel_t",
-    contract.GEONS_STATE.name: "est_t",
-}
-
-
-class BagError(Exception):
-    """The path is not a readable navloop bag (message names the path and the problem)."""
+from nodes.bag import EPOCH_KEY, SCENARIO_KEY
+from nodes.bag.reader import metadata
+from nodes.errors import BagError
 
 
 @dataclass
@@ -54,7 +44,7 @@ class SpacecraftSeries:
     accel_t: np.ndarray  # (q,) 10-s marks of gnc/accel
     accel: np.ndarray  # (q, 3) m/s^2
     est_t: np.ndarray  # (p,)
-    est_state: np.ndarray  # (p, 9) in msgs_py.convert.STATE_NAMES order
+    est_state: np.ndarray  # (p, 9) in msgs_py.records.STATE_NAMES order
     est_cov: np.ndarray  # (p, 9, 9)
     n_used: np.ndarray  # (p,)
     n_edited: np.ndarray  # (p,)
@@ -67,18 +57,8 @@ class Bag:
     scenario: dict[str, Any]
     spacecraft: dict[str, SpacecraftSeries]
     counts: dict[str, int] = field(default_factory=dict)  # messages decoded per topic
-
-
-def bag_metadata(path: Path) -> dict[str, Any]:
-    """The ``rosbag2_bagfile_information`` mapping of a bag directory."""
-    meta = Path(path) / "metadata.yaml"
-    if not meta.is_file():
-        raise BagError(f"{path}: not a bag directory (no metadata.yaml)")
-    try:
-        info = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
-    except (yaml.YAMLError, KeyError, TypeError) as exc:
-        raise BagError(f"{meta}: not rosbag2 metadata ({exc})") from exc
-    return info
+    # spacecraft -> contract topic -> records, for the analysed topics that are not series columns
+    records: dict[str, dict[str, list]] = field(default_factory=dict)
 
 
 def scenario_of(info: dict[str, Any], path: Path) -> tuple[Epoch, dict[str, Any]]:
@@ -96,21 +76,65 @@ def scenario_of(info: dict[str, Any], path: Path) -> tuple[Epoch, dict[str, Any]
     return epoch, scenario
 
 
-def _vectors(pairs: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
-    if not pairs:
-        return np.zeros(0), np.zeros((0, 3))
-    return np.array([p[0] for p in pairs]), np.array([p[1] for p in pairs])
+def _vectors(times: list[float], vectors: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    return np.array(times, float), np.array(vectors, float).reshape(-1, 3)
 
 
-# SpacecraftSeries fields that go together, the first being the times they are sorted by
-_GROUPS = (
-    ("truth_t", "truth_r", "truth_v"),
-    ("clock_t", "clock"),
-    ("thrust_t", "thrust"),
-    ("meas_t", "n_sv"),
-    ("accel_t", "accel"),
-    ("est_t", "est_state", "est_cov", "n_used", "n_edited"),
-)
+def _truth(recs: list) -> dict[str, np.ndarray]:
+    t, r = _vectors([x.t for x in recs], [x.r for x in recs])
+    return {"truth_t": t, "truth_r": r, "truth_v": _vectors([], [x.v for x in recs])[1]}
+
+
+def _estimates(recs: list) -> dict[str, np.ndarray]:
+    return {
+        "est_t": np.array([e.t for e in recs], float),
+        "est_state": np.array([e.state for e in recs]).reshape(-1, N_STATE),
+        "est_cov": np.array([e.covariance for e in recs]).reshape(-1, N_STATE, N_STATE),
+        "n_used": np.array([e.n_used for e in recs], int),
+        "n_edited": np.array([e.n_edited for e in recs], int),
+    }
+
+
+# How the analysis keeps the records of the topics it knows: SpacecraftSeries columns. Each group's
+# first column holds the times its columns are sorted by.
+COLUMNS: dict[str, Callable[[list], dict[str, np.ndarray]]] = {
+    contract.TRUTH_ODOM.name: _truth,
+    contract.TRUTH_CLOCK.name: lambda recs: dict(
+        zip(("clock_t", "clock"), _vectors([c.t for c in recs], [c.clock for c in recs]), strict=True)
+    ),
+    contract.TRUTH_THRUST.name: lambda recs: dict(
+        zip(("thrust_t", "thrust"), _vectors([a.t for a in recs], [a.accel for a in recs]), strict=True)
+    ),
+    contract.PSEUDORANGES.name: lambda recs: {
+        "meas_t": np.array([p.t for p in recs], float),
+        "n_sv": np.array([len(p.points) for p in recs], int),
+    },
+    contract.GNC_ACCEL.name: lambda recs: dict(
+        zip(("accel_t", "accel"), _vectors([a.t for a in recs], [a.accel for a in recs]), strict=True)
+    ),
+    contract.GEONS_STATE.name: _estimates,
+}
+
+
+def analysed_topics() -> tuple[contract.Topic, ...]:
+    """The per-spacecraft topics the analysis reads from a bag."""
+    return tuple(t for t in contract.spacecraft_topics() if contract.ANALYSIS in t.consumers)
+
+
+def series_of_records(name: str, records: dict[str, list]) -> SpacecraftSeries:
+    """One spacecraft's series from its records per contract topic (decoded from a bag, or the records a
+    batch run produced); a topic without records gives empty columns."""
+    return _merged(name, [_columns(records)])
+
+
+def _columns(records: dict[str, list]) -> dict[str, np.ndarray]:
+    out: dict[str, np.ndarray] = {}
+    for topic, columns in COLUMNS.items():
+        out.update(columns(records.get(topic, [])))
+    return out
+
+
+_GROUPS = tuple(tuple(columns([])) for columns in COLUMNS.values())
 
 
 def _merged(name: str, parts: list[dict[str, np.ndarray]]) -> SpacecraftSeries:
@@ -123,60 +147,6 @@ def _merged(name: str, parts: list[dict[str, np.ndarray]]) -> SpacecraftSeries:
     return SpacecraftSeries(name, **fields)
 
 
-class _Collector:
-    """Turns the messages of one spacecraft into SpacecraftSeries field arrays as they are read, keeping
-    records rather than message objects (a 6-day bag holds over half a million messages). Messages are
-    decoded from their CDR bytes by ``msgs_py.convert.CdrCodec``."""
-
-    def __init__(self, codec: CdrCodec) -> None:
-        self.odom: list[tuple[float, np.ndarray, np.ndarray]] = []
-        self.clock: list[tuple[float, np.ndarray]] = []
-        self.thrust: list[tuple[float, np.ndarray]] = []
-        self.accel: list[tuple[float, np.ndarray]] = []
-        self.meas: list[tuple[float, int]] = []
-        self.est: list[Estimate] = []
-        self.sinks = {
-            contract.TRUTH_ODOM.name: lambda d: self.odom.append(codec.from_odometry(d)),
-            contract.TRUTH_CLOCK.name: lambda d: self.clock.append(codec.from_truth_clock(d)),
-            contract.TRUTH_THRUST.name: lambda d: self.thrust.append(codec.from_thrust(d)),
-            contract.PSEUDORANGES.name: lambda d: self.meas.append(_n_points(codec.from_pseudoranges(d))),
-            contract.GNC_ACCEL.name: lambda d: self.accel.append(_accel(codec.from_gnc_accel(d))),
-            contract.GEONS_STATE.name: lambda d: self.est.append(codec.from_geons_state(d)),
-        }
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        clock_t, clock = _vectors(self.clock)
-        thrust_t, thrust = _vectors(self.thrust)
-        accel_t, accel = _vectors(self.accel)
-        est = self.est
-        return {
-            "truth_t": np.array([o[0] for o in self.odom]),
-            "truth_r": np.array([o[1] for o in self.odom]).reshape(-1, 3),
-            "truth_v": np.array([o[2] for o in self.odom]).reshape(-1, 3),
-            "clock_t": clock_t,
-            "clock": clock,
-            "thrust_t": thrust_t,
-            "thrust": thrust,
-            "meas_t": np.array([m[0] for m in self.meas], float),
-            "n_sv": np.array([m[1] for m in self.meas], int),
-            "accel_t": accel_t,
-            "accel": accel,
-            "est_t": np.array([e.t for e in est], float),
-            "est_state": np.array([e.state for e in est]).reshape(-1, N_STATE),
-            "est_cov": np.array([e.covariance for e in est]).reshape(-1, N_STATE, N_STATE),
-            "n_used": np.array([e.n_used for e in est], int),
-            "n_edited": np.array([e.n_edited for e in est], int),
-        }
-
-
-def _n_points(pset: PseudorangeSet) -> tuple[float, int]:
-    return pset.t_tag, len(pset.points)
-
-
-def _accel(avg: AveragedAcceleration) -> tuple[float, np.ndarray]:
-    return avg.t_mark, avg.accel
-
-
 def bag_spacecraft(info: dict[str, Any]) -> list[str]:
     """Spacecraft namespaces with contract topics, from the metadata's topic list."""
     names = set()
@@ -187,34 +157,42 @@ def bag_spacecraft(info: dict[str, Any]) -> list[str]:
     return sorted(names)
 
 
+class _Part(NamedTuple):
+    """What one decoding window holds of one spacecraft."""
+
+    columns: dict[str, np.ndarray]  # of the topics in COLUMNS
+    records: dict[str, list]  # of the other analysed topics
+    counts: dict[str, int]  # full topic name -> messages decoded
+
+
+def _counts(records: dict[str, list], sc: str) -> dict[str, int]:
+    return {contract.topic_name(sc, contract.topic(k)): len(v) for k, v in records.items()}
+
+
 def _read_part(
     path: Path, epoch: Epoch, spacecraft: list[str], start_ns: int | None, stop_ns: int | None
-) -> dict[str, dict[str, np.ndarray]]:
-    """Decode the wanted topics of the spacecraft for messages logged in [start_ns, stop_ns)."""
+) -> dict[str, _Part]:
+    """Decode the analysed topics of the spacecraft for messages logged in [start_ns, stop_ns): per
+    spacecraft, the columns of the known topics and the records of the others."""
     import gc
 
-    from rosbags.rosbag2 import Reader
+    from nodes.bag.reader import raw_messages
 
-    codec = CdrCodec(epoch.ros_stamp())
-    collectors = {sc: _Collector(codec) for sc in spacecraft}
+    codec = Codec(epoch.ros_stamp())
+    decoders = {t.name: t.decode for t in analysed_topics()}
+    records = {sc: {name: [] for name in decoders} for sc in spacecraft}
+    wanted = {contract.topic_name(sc, t): (sc, t.name) for sc in spacecraft for t in analysed_topics()}
     gc_was_enabled = gc.isenabled()
-    gc.disable()  # hundreds of thousands of short-lived message objects, no cycles among them
+    gc.disable()  # hundreds of thousands of short-lived records, no cycles among them
     try:
-        with Reader(path) as reader:
-            sinks = {}  # connection id -> what takes its messages
-            for c in reader.connections:
-                sc, rel = contract.split_topic(c.topic)
-                if sc in collectors and rel in _WANTED:
-                    sinks[c.id] = collectors[sc].sinks[rel]
-            conns = [c for c in reader.connections if c.id in sinks]
-            for conn, _, raw in reader.messages(connections=conns, start=start_ns, stop=stop_ns):
-                sinks[conn.id](raw)
-    except Exception as exc:  # rosbags raises several unrelated types for unreadable bags
-        raise BagError(f"{path}: cannot read bag: {exc}") from exc
+        for topic, _, _, raw in raw_messages(path, set(wanted), start_ns, stop_ns):
+            sc, name = wanted[topic]
+            records[sc][name].append(decoders[name](codec, raw))
     finally:
         if gc_was_enabled:
             gc.enable()
-    return {sc: c.arrays() for sc, c in collectors.items()}
+    return {sc: _Part(_columns(recs), {k: v for k, v in recs.items() if k not in COLUMNS}, _counts(recs, sc))
+            for sc, recs in records.items()}  # fmt: skip
 
 
 def _windows(info: dict[str, Any], n: int) -> list[tuple[int | None, int | None]]:
@@ -233,7 +211,7 @@ def read_bag(path: str | Path, spacecraft: list[str] | None = None, jobs: int | 
     from concurrent.futures import ProcessPoolExecutor
 
     path = Path(path)
-    info = bag_metadata(path)
+    info = metadata(path)
     epoch, scenario = scenario_of(info, path)
     names = bag_spacecraft(info) if spacecraft is None else list(spacecraft)
     if not names:
@@ -246,10 +224,12 @@ def read_bag(path: str | Path, spacecraft: list[str] | None = None, jobs: int | 
         with ProcessPoolExecutor(jobs) as pool:
             futures = [pool.submit(_read_part, path, epoch, names, *w) for w in windows]
             parts = [f.result() for f in futures]
-    series = {}
+    series, records, counts = {}, {}, {}
     for sc in names:
-        s = series[sc] = _merged(sc, [p[sc] for p in parts])
+        s = series[sc] = _merged(sc, [p[sc].columns for p in parts])
         if len(s.truth_t) < 2:
             raise BagError(f"{path}: /{sc}/truth/odom has {len(s.truth_t)} message(s); need >= 2 to align")
-    counts = {f"/{sc}/{topic}": len(getattr(series[sc], f)) for sc in names for topic, f in _WANTED.items()}
-    return Bag(path, epoch, scenario, series, counts)
+        records[sc] = {k: [r for p in parts for r in p[sc].records[k]] for k in parts[0][sc].records}
+        for topic in parts[0][sc].counts:
+            counts[topic] = sum(p[sc].counts[topic] for p in parts)
+    return Bag(path, epoch, scenario, series, counts, records)

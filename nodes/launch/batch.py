@@ -1,79 +1,75 @@
 """The models of one spacecraft's run, in one process and without ROS: the emulator's reference.
 
-Same scenario, same seed, same random streams, the same order of inputs (stamp order; at equal stamps
-accelerations before pseudoranges) as the nodes: so the estimator's outputs equal the ROS run's bit for
-bit (a test holds the emulator to it), and timing this tells how much of a run is the models' own work.
+Same scenario, same seed, same random streams and the same inputs in the same order as the nodes: after
+the clock driver's ticks, each spacecraft role's model (``nodes.roles.SPACECRAFT_ROLES``) steps once
+over all its inputs, producers before consumers, in stamp order and at equal stamps in the contract's
+order (``msgs_py.contract``). The models do not depend on how their inputs are batched, so the outputs
+equal the ROS run's bit for bit (a test holds the emulator to it), and timing this tells how much of a
+run is the models' own work.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
+from typing import Any
 
-import numpy as np
-
-from msgs_py.records import AveragedAcceleration, PseudorangeSet
-from nodes.rng import component_rng
-from nodes.roles.geons.node import build_filter
-from nodes.roles.geons.outputs import GeonsOutput
-from nodes.roles.gnc_averager.accelerometer import AccelerometerErrorModel
-from nodes.roles.gnc_averager.averager import GncAverager
-from nodes.roles.navigator.node import MEASUREMENT_INTERVAL_S, build_receiver
-from nodes.roles.truth_world.world import TruthWorld
+from msgs_py import contract
+from nodes.roles import SPACECRAFT_ROLES
+from nodes.roles.sim_clock.node import tick_times
 
 
 @dataclass
 class BatchRun:
-    pseudoranges: list[PseudorangeSet]
-    averages: list[AveragedAcceleration]
-    outputs: list[GeonsOutput]
-    seconds: dict[str, float] = field(default_factory=dict)  # model -> compute time
-    truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (n,) the truth steps, model s
-    truth_states: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (n, 6) EME2000 m, m/s
-    truth_clock: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (n, 3) s, s/s, s/s^2
-    thrust: list[np.ndarray | None] = field(default_factory=list)  # mean over the step ending at t, m/s^2
+    records: dict[str, list[Any]]  # contract topic name -> its records, in publication order
+    seconds: dict[str, float] = field(default_factory=dict)  # role -> compute time
+
+    @property
+    def pseudoranges(self) -> list:
+        return self.records.get(contract.PSEUDORANGES.name, [])
+
+    @property
+    def averages(self) -> list:
+        return self.records.get(contract.GNC_ACCEL.name, [])
+
+    @property
+    def outputs(self) -> list:
+        """The estimator's estimates (geons/state)."""
+        return self.records.get(contract.GEONS_STATE.name, [])
+
+
+def _time(record: Any) -> float:
+    return record if isinstance(record, float) else record.t  # /clock's record is the time itself
+
+
+def dependency_order(roles: list[str]) -> list[str]:
+    """The roles, each after the producers of its inputs (table order among the ready ones)."""
+    done, order, pending = {contract.CLOCK.producer}, [], list(roles)
+    while pending:
+        ready = [r for r in pending if all(t.producer in done for t in contract.inputs_of(r))]
+        if not ready:
+            raise ValueError(f"roles {pending}: their inputs form a cycle or have no producer")
+        done.add(ready[0])
+        order.append(ready[0])
+        pending.remove(ready[0])
+    return order
 
 
 def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
     seed = scenario.seed if seed is None else seed
-    clock = {}
-    t0 = time.perf_counter()
-    world = TruthWorld(scenario, spacecraft, seed)
-    step = scenario.truth_output_step_s
-    steps = np.arange(0.0, scenario.duration_s + step / 2, step)
-    states, clocks = world.orbit(steps), world.clock(steps)
-    thrust = [world.thrust(t - step, t) if t > 0 else None for t in steps]
-    clock["truth_world"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    receiver = build_receiver(scenario, spacecraft, seed)
-    marks = np.flatnonzero(np.isclose(np.mod(steps, MEASUREMENT_INTERVAL_S), 0.0))
-    psets, _ = receiver.measure_batch(steps[marks], states[marks, :3], states[marks, 3:], clocks[marks])
-    clock["navigator"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    params = scenario.model_params(spacecraft, "accelerometer")
-    model = AccelerometerErrorModel(params, component_rng(seed, spacecraft, "accelerometer"))
-    averager = GncAverager(model, scenario.spacecraft_named(spacecraft).burns, step)
-    averages: list[AveragedAcceleration] = []
-    for t, x, a in zip(steps, states, thrust, strict=True):
-        if a is not None:
-            averager.add_thrust(t, a)
-        averager.add_state(t, x[:3], x[3:])
-        averages += averager.complete(t)
-    clock["gnc_averager"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
-    flt = build_filter(scenario, spacecraft, seed)
-    events = sorted(
-        [(a.t_mark, 0, k) for k, a in enumerate(averages)] + [(p.t_tag, 1, k) for k, p in enumerate(psets)]
-    )
-    outputs: list[GeonsOutput] = []
-    for _, kind, k in events:
-        if kind == 0:
-            outputs += flt.apply_acceleration(averages[k])
-        elif len(psets[k].points):
-            outputs += flt.process(psets[k])
-    outputs += flt.propagate_to(scenario.duration_s)
-    clock["geons"] = time.perf_counter() - t0
-    return BatchRun(psets, averages, outputs, clock, steps, states, clocks, thrust)
+    records: dict[str, list[Any]] = {contract.CLOCK.name: tick_times(scenario.duration_s)}
+    seconds = {}
+    for role in dependency_order(list(contract.spacecraft_roles())):
+        inputs = contract.inputs_of(role)
+        events = sorted(
+            ((_time(r), t.order, t.name, r) for t in inputs for r in records.get(t.name, ())),
+            key=lambda e: e[:2],  # stable: publication order within a topic
+        )
+        t0 = time.perf_counter()
+        model = SPACECRAFT_ROLES[role].model_class()(scenario, spacecraft, seed)
+        outputs = model.step([(t, name, r) for t, _, name, r in events], math.inf)
+        seconds[role] = time.perf_counter() - t0
+        for name, record in outputs:
+            records.setdefault(name, []).append(record)
+    return BatchRun(records, seconds)

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
 def supervise(graph, out: Path, scenario, quiet: bool):
     """Run a graph of processes on a ROS domain of its own; the Outcome."""
-    from msgs_py.convert import Codec
+    from msgs_py.codec import Codec
     from nodes.launch.domain import acquire_domain
     from nodes.launch.supervisor import Supervisor
 

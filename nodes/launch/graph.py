@@ -1,6 +1,7 @@
 """The node graph of a run (pure): which processes, with which namespace and parameters.
 
-Each process is ``python -m nodes.roles.<role> --ros-args ...``. The launcher knows every publisher and
+Each process is ``python -m nodes.roles.<role> --ros-args ...``; what each node publishes and subscribes
+to comes from the topic contract (``msgs_py.contract``). The launcher knows every publisher and
 subscriber, so it tells each node how many subscribers to wait for on each of its topics before it
 announces itself: no message can then be published before its readers exist, and the run's start
 does not depend on discovery timing.
@@ -15,17 +16,19 @@ import yaml
 
 from msgs_py.contract import (
     CLOCK,
-    DIAGNOSTICS,
-    PUBLISHES,
     RECORDER,
-    ROLES,
     SIM_CLOCK,
-    SPACECRAFT_TOPICS,
-    SUBSCRIBES,
+    TOPICS,
+    inputs_of,
+    node_name,
+    outputs_of,
     producer_of,
     progress_topic,
+    spacecraft_roles,
+    spacecraft_topics,
     topic_name,
 )
+from nodes.roles import SPACECRAFT_ROLES
 
 
 @dataclass
@@ -55,19 +58,18 @@ def _param(value: object) -> str:
     return str(value)
 
 
-def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> list[Process]:
+def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] | None = None) -> list[Process]:
+    """One process per spacecraft and role (default: every spacecraft role of the contract)."""
     out = []
     for sc in spacecraft:
-        for role in roles:
-            subscribes = [f"/{sc}/{t}" for t in SUBSCRIBES[role]] + (
-                [CLOCK.name] if role == "truth_world" else []
-            )
+        for role in spacecraft_roles() if roles is None else roles:
+            subscribes = [topic_name(sc, t) for t in inputs_of(role)]
             out.append(
                 Process(
-                    f"nodes.roles.{role}",
-                    f"/{sc}/{role}",
+                    SPACECRAFT_ROLES[role].node,
+                    node_name(role, sc),
                     f"/{sc}",
-                    publishes=[f"/{sc}/{t}" for t in (*PUBLISHES[role], DIAGNOSTICS.name)],
+                    publishes=[topic_name(sc, t) for t in outputs_of(role)],
                     subscribes=subscribes,
                     watches=sorted({producer_of(t) for t in subscribes}),
                 )
@@ -131,7 +133,7 @@ def build_graph(
 
 def recorded_topics(spacecraft: list[str]) -> list[str]:
     """``name=type`` of every topic of the run."""
-    topics = [f"{CLOCK.name}={CLOCK.type}"]
+    topics = [f"{t.name}={t.type}" for t in TOPICS if not t.per_spacecraft and t.recorded]
     for sc in spacecraft:
-        topics += [f"{topic_name(sc, t)}={t.type}" for t in SPACECRAFT_TOPICS]
+        topics += [f"{topic_name(sc, t)}={t.type}" for t in spacecraft_topics()]
     return topics

@@ -84,7 +84,7 @@ class Supervisor:
         domain: int | None = None,
     ) -> None:
         self.specs = processes
-        self.codec = codec  # msgs_py.convert.Codec of the scenario epoch: stamps -> model time
+        self.codec = codec  # msgs_py.codec.Codec of the scenario epoch: progress records, model time
         self.log_dir = log_dir
         self.duration = duration_s
         self.quiet = quiet
@@ -120,12 +120,14 @@ class Supervisor:
         node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 
-        def on_progress(msg) -> None:
-            self.watermarks[msg.status[0].name] = self.codec.time_of(msg.header.stamp)
+        def on_progress(data: bytes) -> None:
+            rec = self.codec.from_progress(data)
+            self.watermarks[rec.node] = rec.t
 
         for spec in self.specs:
             for name in [spec.name, *spec.speaks_for]:
-                node.create_subscription(msg_type, progress_topic(name), on_progress, reliable_keep_all())
+                topic = progress_topic(name)
+                node.create_subscription(msg_type, topic, on_progress, reliable_keep_all(), raw=True)
         return rclpy, node
 
     def run(self) -> Outcome:

@@ -1,6 +1,35 @@
-"""The ROS nodes, one folder per role: the pure model(s) of the role beside its thin ROS adapter
-(``node.py``), started as ``python -m nodes.roles.<role>``.
+"""The ROS nodes, one folder per role: the pure model(s) of the role beside its thin ROS adapter,
+started as ``python -m nodes.roles.<role>``.
 
-Per spacecraft: ``truth_world``, ``navigator``, ``gnc_averager``, ``geons``; per run: ``sim_clock``
-(the clock driver), ``recorder``, ``replay``.
+Per spacecraft (the producers of the contract's per-spacecraft topics, ``msgs_py.contract``):
+``truth_world``, ``navigator``, ``gnc_averager``, ``geons``, each a ``model.py`` driven by the generic
+``nodes.sim.node.ModelNode``; per run: ``sim_clock`` (the clock driver), ``recorder``, ``replay``.
 """
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class Role:
+    node: str  # the module ``python -m`` runs: the role's ROS node
+    model: str  # "module:Class" of its pure model (a nodes.sim.node.Model), which the batch runner builds
+
+    def model_class(self) -> type:
+        module, _, name = self.model.partition(":")
+        return getattr(importlib.import_module(module), name)
+
+
+def _builtin(role: str, model_class: str) -> Role:
+    return Role(f"nodes.roles.{role}", f"nodes.roles.{role}.model:{model_class}")
+
+
+# The spacecraft roles: each contract producer of per-spacecraft topics has its entry here.
+SPACECRAFT_ROLES: dict[str, Role] = {
+    "truth_world": _builtin("truth_world", "TruthWorldModel"),
+    "navigator": _builtin("navigator", "NavigatorModel"),
+    "gnc_averager": _builtin("gnc_averager", "GncAveragerModel"),
+    "geons": _builtin("geons", "GeonsModel"),
+}

@@ -1,8 +1,10 @@
 """The base of every navloop ROS 2 node: a thin adapter that feeds a pure model in stamp order.
 
-A node declares its inputs (topic, message type, producing node) and outputs. Inputs are buffered and
-released in stamp order up to the trusted watermark of the producers (``nodes.sim.flow``); the
-subclass's :meth:`SimNode.process` turns them into outputs; the node then publishes its own progress.
+A node's inputs and outputs are the topics the contract (``msgs_py.contract``) lists for its role, each
+input produced by the node the contract names. Inputs are buffered and released in stamp order up to
+the trusted watermark of the producers (``nodes.sim.flow``); the subclass's :meth:`SimNode.process` turns
+them into outputs; the node then publishes its own progress. A spacecraft role is a pure model driven
+by :class:`ModelNode` (``python -m nodes.roles.<role>`` runs :func:`run_model`).
 Start-up handshake: a node announces itself (progress at READY_T, re-sent every 0.2 s of wall time)
 once its subscriptions see their publishers and its publishers see the subscribers the launcher said
 to expect; the clock driver starts when every node has announced itself.
@@ -16,11 +18,10 @@ import sys
 import time
 import traceback
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
+from typing import Any, Protocol
 
-from msgs_py.contract import DIAGNOSTICS, PROGRESS, progress_topic
-from msgs_py.convert import CdrCodec
+from msgs_py.codec import Codec
+from msgs_py.contract import DIAGNOSTICS, PROGRESS, Topic, inputs_of, outputs_of, producer_of, progress_topic
 from msgs_py.records import Progress
 from nodes.errors import UserError
 from nodes.rosenv import init_rclpy
@@ -47,22 +48,14 @@ def make_executor():
     return EventsExecutor()
 
 
-@dataclass(frozen=True)
-class Input:
-    topic: str  # relative to the node's namespace (or absolute)
-    type: str
-    producer: str  # producing node's full name, e.g. "/mms1/truth_world"
-    decode: str  # Codec method that turns the message into a record, e.g. "from_odometry"
-
-
 class SimNode:
-    """Subclass and implement :meth:`setup` and :meth:`process`."""
+    """Subclass and implement :meth:`setup` and :meth:`process`; ``role`` selects the contract's topics."""
 
     role = "node"
-    inputs: Sequence[Input] = ()
-    outputs: dict[str, str] = {}  # relative topic -> message type
 
     def __init__(self, args: Sequence[str] | None = None) -> None:
+        self.inputs: tuple[Topic, ...] = inputs_of(self.role)
+        self.outputs: tuple[Topic, ...] = outputs_of(self.role)
         import rclpy
         from rclpy.parameter import Parameter
 
@@ -84,20 +77,19 @@ class SimNode:
         }
         self.scenario = self._load_scenario(self.param["scenario"])
         self.seed = self.scenario.seed if self.param["seed"] < 0 else int(self.param["seed"])
-        self.codec = CdrCodec(
-            self.scenario.epoch.ros_stamp()
-        )  # messages as CDR bytes: publish(bytes), raw subscriptions
+        # messages as CDR bytes: publish(bytes), raw subscriptions
+        self.codec = Codec(self.scenario.epoch.ros_stamp(), child_frame_id=self.namespace)
         qos = reliable_keep_all()
         self.publishers = {
-            t: self.node.create_publisher(self._type(ty), t, qos)
-            for t, ty in {**self.outputs, DIAGNOSTICS.name: DIAGNOSTICS.type}.items()
+            t.name: self.node.create_publisher(self._type(t.type), t.name, qos)
+            for t in dict.fromkeys((*self.outputs, DIAGNOSTICS))
         }
         self.published = {self._full(t): 0 for t in self.publishers}
         self.progress_pub = self.node.create_publisher(
             self._type(PROGRESS.type), progress_topic(self.name), qos
         )
         self.flow_publishers = {progress_topic(self.name): self.progress_pub}
-        self.inbox = Inbox({self._full(inp.topic): k for k, inp in enumerate(self.inputs)})
+        self.inbox = Inbox({self._full(t.name): t.order for t in self.inputs})
         self.subscriptions = [self._subscribe(inp, qos) for inp in self.inputs]
         self.watermark = READY_T
         self._progress_due = False
@@ -118,8 +110,9 @@ class SimNode:
     def producers(self) -> dict[str, set[str] | None]:
         """Node name -> the topics of it this node counts (None: all it lists): whose progress to follow."""
         out: dict[str, set[str] | None] = {}
-        for inp in self.inputs:
-            out.setdefault(inp.producer, set()).add(self._full(inp.topic))
+        for t in self.inputs:
+            full = self._full(t.name)
+            out.setdefault(producer_of(full), set()).add(full)
         return out
 
     def setup(self) -> None:
@@ -140,9 +133,6 @@ class SimNode:
     def publish(self, topic: str, msg: Any) -> None:
         self.publishers[topic].publish(msg)
         self.published[self._full(topic)] += 1
-
-    def diagnostics(self, t: float, level: int, message: str, values: dict[str, Any]) -> None:
-        self.publish(DIAGNOSTICS.name, self.codec.diagnostics(t, self.name, level, message, values))
 
     def set_watermark(self, t: float) -> None:
         """All outputs stamped <= t are published; consumers hear of it within PROGRESS_INTERVAL_S."""
@@ -170,16 +160,15 @@ class SimNode:
             raise SystemExit(f"{self.name}: parameter 'scenario' (path of the scenario YAML) is required")
         return load_scenario(path)
 
-    def _subscribe(self, inp: Input, qos) -> Any:
-        full = self._full(inp.topic)
-        decode = getattr(self.codec, inp.decode)
+    def _subscribe(self, topic: Topic, qos) -> Any:
+        full, decode, codec = self._full(topic.name), topic.decode, self.codec
 
         def on_message(data: bytes) -> None:
-            record = decode(data)
+            record = decode(codec, data)
             self.watermarks.on_message(full)
-            self.inbox.push(self.codec.time_of_cdr(data), full, record)
+            self.inbox.push(codec.time_of(data), full, record)
 
-        return self.node.create_subscription(self._type(inp.type), inp.topic, on_message, qos, raw=True)
+        return self.node.create_subscription(self._type(topic.type), topic.name, on_message, qos, raw=True)
 
     def _on_progress(self, msg: Any) -> None:
         self.watermarks.on_progress(self._checked(self.codec.from_progress(msg)))
@@ -257,6 +246,48 @@ class SimNode:
 
         for pub in [*self.publishers.values(), self.progress_pub]:
             pub.wait_for_all_acked(Duration(seconds=10))  # let the recorder have everything before we exit
+
+
+class Model(Protocol):
+    """A spacecraft role's pure model, as :class:`ModelNode` and the batch runner drive it."""
+
+    role: str  # the contract's name of the role
+    watermark: float  # every output stamped <= it has been returned
+
+    def __init__(self, scenario: Any, spacecraft: str, seed: int) -> None: ...
+
+    def step(self, events: list[tuple[float, str, Any]], through: float) -> list[tuple[str, Any]]:
+        """Handle ``events`` (t, contract topic name, record) in stamp order, every input stamped <=
+        ``through`` being delivered (``through`` = inf once the producers are done); return the outputs
+        as (contract topic name, record), in publication order."""
+        ...
+
+
+class ModelNode(SimNode):
+    """The ROS node of a spacecraft role: decodes its inputs, steps its model, encodes the outputs."""
+
+    model_class: type[Model]
+
+    @classmethod
+    def of(cls, model_class: type[Model]) -> type[ModelNode]:
+        """The node class of a model's role."""
+        return type(f"{model_class.__name__}Node", (cls,), {"role": model_class.role, "model_class": model_class})
+
+    def setup(self) -> None:
+        self.model = self.model_class(self.scenario, self.namespace, self.seed)
+        self._relative = {self._full(t.name): t.name for t in self.inputs}
+        self._encode = {t.name: t.encode for t in (*self.outputs, DIAGNOSTICS)}
+
+    def process(self, events: list[tuple[float, str, Any]], through: float) -> None:
+        relative = self._relative
+        for name, record in self.model.step([(t, relative[topic], r) for t, topic, r in events], through):
+            self.publish(name, self._encode[name](self.codec, record))
+        self.set_watermark(self.model.watermark)
+
+
+def run_model(model_class: type[Model], argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``python -m nodes.roles.<role>`` for a spacecraft role."""
+    return run_node(ModelNode.of(model_class), argv)
 
 
 def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:

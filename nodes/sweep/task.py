@@ -171,46 +171,17 @@ def estimator_digest(series) -> str:
 
 # ---- batch mode -------------------------------------------------------------------------------------
 def batch_bag(task: Task):
-    """The models of every spacecraft of the task, as the analysis' ``Bag`` (what the ROS run records)."""
-    from nodes.analysis.bagio import Bag
+    """The models of every spacecraft of the task, as the analysis' ``Bag`` (the records the ROS run
+    records, as the analysis reads them)."""
+    from nodes.analysis.bagio import Bag, series_of_records
     from nodes.launch.batch import run_models
     from nodes.scenario import parse_scenario
 
     scenario = parse_scenario(task.scenario, Path(f"{task.slug}.yaml"))
     spacecraft = {}
     for name in scenario.names:
-        spacecraft[name] = _series(name, run_models(scenario, name, task.seed))
+        spacecraft[name] = series_of_records(name, run_models(scenario, name, task.seed).records)
     return Bag(Path(f"batch:{task.slug}/seed-{task.seed}"), scenario.epoch, task.scenario, spacecraft)
-
-
-def _series(name: str, run):
-    """A ``SpacecraftSeries`` from a batch run, holding what the recorder would have: truth at every step,
-    thrust only while a burn is on, the covariance symmetric from its upper triangle (as geons/state
-    carries it)."""
-    from nodes.analysis.bagio import SpacecraftSeries
-
-    burning = [k for k, a in enumerate(run.thrust) if a is not None]
-    cov = np.array([o.covariance for o in run.outputs]).reshape(-1, 9, 9)
-    upper = np.triu(cov)
-    return SpacecraftSeries(
-        name=name,
-        truth_t=run.truth_t,
-        truth_r=run.truth_states[:, :3],
-        truth_v=run.truth_states[:, 3:],
-        clock_t=run.truth_t,
-        clock=run.truth_clock,
-        thrust_t=run.truth_t[burning],
-        thrust=np.array([run.thrust[k] for k in burning]).reshape(-1, 3),
-        meas_t=np.array([p.t_tag for p in run.pseudoranges], float),
-        n_sv=np.array([len(p.points) for p in run.pseudoranges], int),
-        accel_t=np.array([a.t_mark for a in run.averages], float),
-        accel=np.array([a.accel for a in run.averages]).reshape(-1, 3),
-        est_t=np.array([o.t for o in run.outputs], float),
-        est_state=np.array([o.state for o in run.outputs]).reshape(-1, 9),
-        est_cov=upper + np.triu(upper, 1).transpose(0, 2, 1),
-        n_used=np.array([o.n_used for o in run.outputs], int),
-        n_edited=np.array([o.n_edited for o in run.outputs], int),
-    )
 
 
 # ---- ROS mode ---------------------------------------------------------------------------------------

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+from synthetic import kepler_states
 
 from nodes.analysis.align import clock_at, hermite, truth_at
-from nodes.analysis.synthetic import kepler_states
 from nodes.astro.constants import MU_EARTH, RE
 
 # Phase 2b: 1.2 Re perigee, 25 Re apogee (seed 000); orientation arbitrary, perigee at t = 0.

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
+from synthetic import SyntheticSpacecraft, kepler_states, write_bag
 
 from nodes.analysis.bagio import read_bag
 from nodes.analysis.report import analyze
 from nodes.analysis.requirements import RELATIVE_FLOOR_M, RELATIVE_FRACTION
-from nodes.analysis.synthetic import SyntheticSpacecraft, kepler_states, write_bag
 from nodes.astro.constants import MU_EARTH, RE
 from nodes.astro.time import Epoch
 

@@ -5,12 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import yaml
+from oracle import MessageTypes, ObjectCodec, pack, unpack
 
-from msgs_py.convert import GEONS_STATE_DTYPE, CdrCodec, Codec, Estimate
-from msgs_py.pointcloud import pack, unpack
-from msgs_py.types import MessageTypes
-from nodes.analysis.bagio import BagError, read_bag
+from msgs_py.cdr import rosbags_typestore
+from msgs_py.codec import Codec
+from msgs_py.records import GEONS_STATE_DTYPE, Estimate
+from nodes.analysis.bagio import read_bag
 from nodes.astro.time import Epoch
+from nodes.errors import BagError
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
 
@@ -18,11 +20,9 @@ EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
 def test_state_clouds_decode_whatever_their_field_order() -> None:
     """Bags are decoded from CDR bytes: a producer laying the geons/state fields out in another order
     (same names) reads back to the same values."""
-    from rosbags.typesys import Stores, get_typestore
-
-    typed = Codec(EPOCH.ros_stamp(), MessageTypes.rosbags())
-    store = get_typestore(Stores.ROS2_JAZZY)
-    raw = CdrCodec(EPOCH.ros_stamp())
+    typed = ObjectCodec(EPOCH.ros_stamp(), MessageTypes.rosbags())
+    store = rosbags_typestore()
+    raw = Codec(EPOCH.ros_stamp())
     rng = np.random.default_rng(5)
     est = Estimate(90.0, rng.normal(size=9), np.diag(np.arange(1.0, 10.0)), 3, 1)
     reversed_dtype = np.dtype([(n, GEONS_STATE_DTYPE[n]) for n in reversed(GEONS_STATE_DTYPE.names)])

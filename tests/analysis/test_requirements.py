@@ -8,10 +8,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from synthetic import SyntheticSpacecraft, series_of
 
 from nodes.analysis import requirements as req
 from nodes.analysis.errors import errors, maneuvers
-from nodes.analysis.synthetic import SyntheticSpacecraft, series_of
 
 SWEEPS = Path(__file__).parents[2] / "scenarios" / "sweeps"
 

@@ -17,9 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))  # the synthetic bag writer
+
+from synthetic import SyntheticSpacecraft, kepler_states, write_bag
+
 from nodes.analysis.bagio import read_bag
 from nodes.analysis.report import analyze
-from nodes.analysis.synthetic import SyntheticSpacecraft, kepler_states, write_bag
 from nodes.astro.constants import MU_EARTH, RE
 from nodes.astro.time import Epoch
 

@@ -1,23 +1,37 @@
-"""CPU microseconds per message: msgs_py.cdr encode/decode vs rclpy (Codec build + serialize_message,
-deserialize_message + Codec read) and rosbags (Codec build + serialize_cdr, deserialize_cdr).
+"""CPU microseconds per message: msgs_py.cdr encode/decode vs rclpy (message object build, as the test
+oracle does it, + serialize_message; deserialize_message + read) and rosbags (build + serialize_cdr,
+deserialize_cdr + read).
 
 Run: ``python tests/benchmarks/bench_msgs.py`` (rclpy columns need the ROS 2 runtime).
 """
 
 from __future__ import annotations
 
+import sys
 import time
 import timeit
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))  # the message-object oracle
+
+from oracle import MessageTypes, ObjectCodec, unpack
+
 from msgs_py import cdr
-from msgs_py.contract import FRAME_ID
-from msgs_py.convert import CLOCK_DTYPE, Codec, Estimate
-from msgs_py.pointcloud import unpack
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from msgs_py.types import MessageTypes, rosbags_typestore
+from msgs_py.cdr import rosbags_typestore
+from msgs_py.codec import FRAME_ID
+from msgs_py.records import (
+    CLOCK_DTYPE,
+    PSEUDORANGE_DTYPE,
+    AveragedAcceleration,
+    Diagnostic,
+    Estimate,
+    PseudorangeSet,
+    Thrust,
+    TruthClock,
+)
 from nodes.astro.time import Epoch
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
@@ -34,7 +48,7 @@ def us(f: Callable[[], object]) -> float:
     return min(timer.repeat(number=n, repeat=5)) / n * 1e6
 
 
-def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], bytes], Callable, Callable]]:
+def cases(codec: ObjectCodec) -> dict[str, tuple[Callable[[], object], Callable[[], bytes], Callable, Callable]]:
     """name -> (build the Codec message, cdr encode, cdr decode of bytes, Codec read of a message)."""
     sec, ns = codec.stamp_parts(T)
     pose_cov, twist_cov = np.zeros((6, 6)), np.zeros((6, 6))
@@ -56,7 +70,7 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
     ]
     return {
         "Odometry": (
-            lambda: codec.odometry(T, R, V, "mms1", COV6),
+            lambda: codec.odometry(T, R, V, COV6),
             lambda: cdr.encode_odometry(
                 sec, ns, FRAME_ID, "mms1", R, Q_IDENTITY, pose_cov, V, ZERO3, twist_cov
             ),
@@ -64,7 +78,7 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
             codec.from_odometry,
         ),
         "PointCloud2 clock (1 pt, 3 fields)": (
-            lambda: codec.truth_clock(T, 1e-3, 1e-10, 1e-15),
+            lambda: codec.truth_clock(TruthClock(T, np.array([1e-3, 1e-10, 1e-15]))),
             lambda: cdr.encode_pointcloud2(sec, ns, FRAME_ID, np.array([(1e-3, 1e-10, 1e-15)], CLOCK_DTYPE)),
             cdr.decode_pointcloud2,
             codec.from_truth_clock,
@@ -88,7 +102,7 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
             codec.from_clock,
         ),
         "AccelStamped": (
-            lambda: codec.thrust(T, R),
+            lambda: codec.thrust(Thrust(T, R)),
             lambda: cdr.encode_accel_stamped(sec, ns, FRAME_ID, R, ZERO3),
             cdr.decode_accel_stamped,
             codec.from_thrust,
@@ -102,7 +116,7 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
             codec.from_gnc_accel,
         ),
         "DiagnosticArray (progress, 4 values)": (
-            lambda: codec.diagnostics(T, "/mms1/truth_world", 0, "progress", counts),
+            lambda: codec.diagnostics(Diagnostic(T, "/mms1/truth_world", 0, "progress", counts)),
             lambda: cdr.encode_diagnostic_array(sec, ns, FRAME_ID, status),
             cdr.decode_diagnostic_array,
             lambda m: m.status[0].values,
@@ -112,11 +126,11 @@ def cases(codec: Codec) -> dict[str, tuple[Callable[[], object], Callable[[], by
 
 def main() -> None:
     store = rosbags_typestore()
-    bags = Codec(EPOCH.ros_stamp(), MessageTypes.rosbags())
+    bags = ObjectCodec(EPOCH.ros_stamp(), MessageTypes.rosbags(), "mms1")
     try:
         from rclpy.serialization import deserialize_message, serialize_message
 
-        live = Codec(EPOCH.ros_stamp(), MessageTypes.rclpy())
+        live = ObjectCodec(EPOCH.ros_stamp(), MessageTypes.rclpy(), "mms1")
     except ImportError:
         live = None
     print("CPU us per message (best of 5)")

@@ -1,20 +1,13 @@
-"""The filter's output records match the geons/* topic contract of msgs_py (field names and order)."""
+"""The filter's state layout is the geons/state contract's (field names and order)."""
 
 from __future__ import annotations
 
-import pytest
-
-from nodes.roles.geons import NAV9, RESIDUAL_DTYPE
-
-convert = pytest.importorskip("msgs_py.convert", exc_type=ImportError)
-
-
-def test_residual_rows_are_the_contract_dtype():
-    assert RESIDUAL_DTYPE == convert.RESIDUAL_DTYPE
+from msgs_py.records import GEONS_STATE_DTYPE, STATE_NAMES
+from nodes.roles.geons import NAV9
 
 
 def test_state_names_and_covariance_fields_are_the_contract_ones():
-    assert NAV9.output_names == convert.STATE_NAMES
-    names = set(convert.GEONS_STATE_DTYPE.names)
+    assert NAV9.output_names == STATE_NAMES
+    names = set(GEONS_STATE_DTYPE.names)
     n = NAV9.n
     assert {f"cov_{i}_{j}" for i in range(n) for j in range(i, n)} <= names

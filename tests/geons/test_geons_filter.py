@@ -11,7 +11,15 @@ from geons_oracle import JosephEKF, PointMass, process_noise
 from geons_sim import RE, elliptic_state, measurement_sets, simulate_set, truth_arc
 from scipy import stats
 
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
+from msgs_py.records import (
+    EDIT_INVALID,
+    EDIT_LOW_RAY,
+    EDIT_NONE,
+    EDIT_RESIDUAL,
+    PSEUDORANGE_DTYPE,
+    AveragedAcceleration,
+    PseudorangeSet,
+)
 from nodes.astro.constants import C_LIGHT
 from nodes.rng import component_rng
 from nodes.roles.geons import (
@@ -21,7 +29,6 @@ from nodes.roles.geons import (
     initial_covariance,
     perturbed_initial_state,
 )
-from nodes.roles.geons.outputs import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
 from nodes.roles.geons.ud import ud_to_cov
 from nodes.roles.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
 

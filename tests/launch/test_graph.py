@@ -17,3 +17,18 @@ def test_parameters_keep_their_type_on_the_ros_command_line() -> None:
         assert parsed["run_id"] == "310726155527"
         assert parsed["seed"] == 3 and parsed["scenario"] == "/tmp/s.yaml"
         assert all(isinstance(x, str) for x in parsed["expect_subscribers"])
+
+
+def test_the_graph_follows_the_contract() -> None:
+    graph = {p.name: p for p in build_graph(["mms1", "mms2"], "/tmp/s.yaml", 3, "/tmp/bag")}
+    assert len(graph) == 2 * 4 + 2
+    nav, geons = graph["/mms2/navigator"], graph["/mms2/geons"]
+    assert nav.module == "nodes.roles.navigator" and nav.subscribes == ["/mms2/truth/odom", "/mms2/truth/clock"]
+    assert nav.watches == ["/mms2/truth_world"]
+    assert geons.subscribes == ["/mms2/gnc/accel", "/mms2/gps/pseudoranges"]
+    assert geons.watches == ["/mms2/gnc_averager", "/mms2/navigator"]
+    assert graph["/mms1/truth_world"].subscribes == ["/clock"]
+    assert graph["/mms1/truth_world"].watches == ["/navloop/sim_clock"]
+    assert set(graph["/navloop/sim_clock"].watches) == set(graph) - {"/navloop/sim_clock"}
+    topics = graph["/navloop/recorder"].params["topics"]
+    assert len(topics) == 1 + 2 * 9 and topics[0] == "/clock=rosgraph_msgs/msg/Clock"

@@ -2,8 +2,8 @@
 
 rosbags zeroes alignment padding, so its bytes must match exactly; rclpy (Fast-CDR) leaves padding
 uninitialized, so against rclpy every byte but the padding must match. Messages are built independently
-of msgs_py.cdr, from the typestore's field definitions (and through msgs_py.convert.Codec for the
-named functions), with string lengths 0..9 bytes and sequence lengths 0..5 to exercise all padding.
+of msgs_py.cdr, from the typestore's field definitions (and through the oracle's message objects for
+the named functions), with string lengths 0..9 bytes and sequence lengths 0..5 to exercise all padding.
 """
 
 from __future__ import annotations
@@ -12,19 +12,25 @@ import importlib
 
 import numpy as np
 import pytest
+from oracle import MessageTypes, ObjectCodec
 from rosbags.interfaces import Nodetype
 
 from msgs_py import cdr
-from msgs_py.contract import FRAME_ID
-from msgs_py.convert import (
+from msgs_py.cdr import rosbags_typestore
+from msgs_py.codec import FRAME_ID
+from msgs_py.records import (
     CLOCK_DTYPE,
     GEONS_STATE_DTYPE,
+    PSEUDORANGE_DTYPE,
     RESIDUAL_DTYPE,
-    Codec,
+    AveragedAcceleration,
+    Diagnostic,
     Estimate,
+    PseudorangeSet,
+    Residuals,
+    Thrust,
+    TruthClock,
 )
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from msgs_py.types import MessageTypes, rosbags_typestore
 from nodes.astro.time import Epoch
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
@@ -121,7 +127,7 @@ class Backend:
     def __init__(self, name: str) -> None:
         self.name = name
         self.types = MessageTypes.rclpy() if name == "rclpy" else MessageTypes.rosbags()
-        self.codec = Codec(EPOCH.ros_stamp(), self.types)
+        self.codec = ObjectCodec(EPOCH.ros_stamp(), self.types)
 
     def serialize(self, msg, typ: str) -> bytes:
         if self.name == "rclpy":
@@ -216,17 +222,18 @@ def test_named_functions_match_the_codec(backend: Backend) -> None:
             _string(rng): int(rng.integers(0, 10 ** rng.integers(1, 10))) for _ in range(rng.integers(0, 4))
         }
         node, text = _string(rng), _string(rng)
+        codec.child_frame_id = child
         cases = [
-            (codec.odometry(t, r, v, child, cov6 if k % 2 else None), cdr.encode_odometry, odom_args),
+            (codec.odometry(t, r, v, cov6 if k % 2 else None), cdr.encode_odometry, odom_args),
             (codec.clock(t), cdr.encode_clock, (sec, ns)),
-            (codec.thrust(t, avg.accel), cdr.encode_accel_stamped, (sec, ns, FRAME_ID, avg.accel, [0, 0, 0])),
+            (codec.thrust(Thrust(t, avg.accel)), cdr.encode_accel_stamped, (sec, ns, FRAME_ID, avg.accel, [0, 0, 0])),
             (
                 codec.gnc_accel(avg),
                 cdr.encode_accel_with_covariance_stamped,
                 (sec, ns, FRAME_ID, avg.accel, [0, 0, 0], gnc_cov.ravel()),
             ),
             (
-                codec.diagnostics(t, node, k % 4, text, counts),
+                codec.diagnostics(Diagnostic(t, node, k % 4, text, counts)),
                 cdr.encode_diagnostic_array,
                 (
                     sec,
@@ -261,7 +268,7 @@ def _clouds(rng: np.random.Generator, k: int) -> list[np.ndarray]:
     return [clock, prs, state, res]
 
 
-def _cloud_message(codec: Codec, t: float, points: np.ndarray):
+def _cloud_message(codec: ObjectCodec, t: float, points: np.ndarray):
     if points.dtype == PSEUDORANGE_DTYPE:
         return codec.pseudoranges(PseudorangeSet(t, points))
     if points.dtype == GEONS_STATE_DTYPE:
@@ -273,8 +280,8 @@ def _cloud_message(codec: Codec, t: float, points: np.ndarray):
         state = np.array([row[n] for n in GEONS_STATE_DTYPE.names[:9]])
         return codec.geons_state(Estimate(t, state, cov, int(row["n_used"]), int(row["n_edited"])))
     if points.dtype == RESIDUAL_DTYPE:
-        return codec.residuals(t, points)
-    return codec.truth_clock(t, *points[0])
+        return codec.residuals(Residuals(t, points))
+    return codec.truth_clock(TruthClock(t, np.array(points[0].tolist())))
 
 
 def _type_name(msg) -> str:
@@ -287,7 +294,8 @@ def test_named_decoders_read_the_codec_messages(backend: Backend) -> None:
     t = 12345.678
     sec, ns = codec.stamp_parts(t)
     r, v, cov6 = rng.normal(size=3), rng.normal(size=3), _cov6(rng)
-    o = cdr.decode_odometry(backend.serialize(codec.odometry(t, r, v, "mms3", cov6), cdr.ODOMETRY))
+    codec.child_frame_id = "mms3"
+    o = cdr.decode_odometry(backend.serialize(codec.odometry(t, r, v, cov6), cdr.ODOMETRY))
     assert (o.sec, o.nanosec, o.frame_id, o.child_frame_id) == (sec, ns, FRAME_ID, "mms3")
     assert np.array_equal(o.position, r) and np.array_equal(o.linear, v)
     assert np.array_equal(o.orientation, [0, 0, 0, 1]) and not o.angular.any()
@@ -295,14 +303,14 @@ def test_named_decoders_read_the_codec_messages(backend: Backend) -> None:
     assert np.array_equal(o.twist_covariance.reshape(6, 6)[:3, :3], cov6[3:, 3:])
     assert cdr.decode_clock(backend.serialize(codec.clock(t), cdr.CLOCK)) == (sec, ns)
     assert cdr.decode_stamp(backend.serialize(codec.clock(t), cdr.CLOCK)) == (sec, ns)
-    a = cdr.decode_accel_stamped(backend.serialize(codec.thrust(t, r), cdr.ACCEL_STAMPED))
+    a = cdr.decode_accel_stamped(backend.serialize(codec.thrust(Thrust(t, r)), cdr.ACCEL_STAMPED))
     assert a[:3] == (sec, ns, FRAME_ID) and np.array_equal(a.linear, r) and not a.angular.any()
     avg = AveragedAcceleration(t, v, cov6[:3, :3])
     g = cdr.decode_accel_with_covariance_stamped(
         backend.serialize(codec.gnc_accel(avg), cdr.ACCEL_WITH_COVARIANCE_STAMPED)
     )
     assert np.array_equal(g.linear, v) and np.array_equal(g.covariance.reshape(6, 6)[:3, :3], cov6[:3, :3])
-    diag = codec.diagnostics(t, "/mms1/geons", 1, "edits", {"n_edited": 4, "n_used": 11})
+    diag = codec.diagnostics(Diagnostic(t, "/mms1/geons", 1, "edits", {"n_edited": 4, "n_used": 11}))
     d = cdr.decode_diagnostic_array(backend.serialize(diag, cdr.DIAGNOSTIC_ARRAY))
     values = (("n_edited", "4"), ("n_used", "11"))
     assert d == (sec, ns, FRAME_ID, [cdr.DiagnosticStatus(1, "/mms1/geons", "edits", "/mms1/geons", values)])

@@ -1,79 +1,129 @@
-"""Every contract message round-trips exactly, built with rclpy or rosbags, and both decode each other's CDR."""
+"""Every topic of the contract: its codec's bytes are the message the oracle builds field by field, as
+rosbags and rclpy serialize it, and every decoder reads them back to the record."""
 
 from __future__ import annotations
 
+import dataclasses
+import importlib
+
 import numpy as np
 import pytest
+from oracle import MessageTypes, ObjectCodec
 
-from msgs_py.contract import SPACECRAFT_TOPICS, split_topic, topic_name
-from msgs_py.convert import Codec, Estimate
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from msgs_py.types import MessageTypes, rosbags_typestore
+from msgs_py import cdr, contract
+from msgs_py.codec import Codec
+from msgs_py.records import (
+    PSEUDORANGE_DTYPE,
+    RESIDUAL_DTYPE,
+    AveragedAcceleration,
+    Diagnostic,
+    Estimate,
+    OrbitState,
+    Progress,
+    PseudorangeSet,
+    Residuals,
+    Thrust,
+    TruthClock,
+)
 from nodes.astro.time import Epoch
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
-rng = np.random.default_rng(3)
 
 
-def _pset() -> PseudorangeSet:
-    pts = np.zeros(5, PSEUDORANGE_DTYPE)
-    for f in ("x", "y", "z", "pseudorange"):
-        pts[f] = rng.normal(0, 2e7, 5)
-    pts["prn"] = [2, 5, 9, 17, 31]
-    pts["sigma"], pts["cn0"] = 10.0, rng.uniform(25, 45, 5)
-    return PseudorangeSet(30.0 * 1234, pts)
+def _t(rng) -> float:
+    return round(float(rng.uniform(0, 6e5)), 9)  # stamps carry whole nanoseconds
 
 
-def _estimate() -> Estimate:
-    a = rng.normal(size=(9, 9))
-    return Estimate(86400.0 + 30.0, rng.normal(size=9) * 1e7, a @ a.T, 7, 1)
+def _cov(rng, n: int) -> np.ndarray:
+    a = rng.normal(size=(n, n))
+    return a @ a.T
 
 
-def _roundtrips(codec: Codec) -> None:
-    ps = _pset()
-    back = codec.from_pseudoranges(codec.pseudoranges(ps))
-    assert back.t_tag == ps.t_tag and np.array_equal(back.points, ps.points)
-    est = _estimate()
-    e2 = codec.from_geons_state(codec.geons_state(est))
-    assert (
-        e2.t == est.t
-        and np.array_equal(e2.state, est.state)
-        and np.array_equal(e2.covariance, est.covariance)
-    )
-    assert (e2.n_used, e2.n_edited) == (7, 1)
-    r, v = np.array([1e7, -2e7, 3.3e6]), np.array([1.0, -2.5, 3e3])
-    t, r2, v2 = codec.from_odometry(codec.odometry(10.0, r, v, "mms1"))
-    assert t == 10.0 and np.array_equal(r, r2) and np.array_equal(v, v2)
-    avg = AveragedAcceleration(120.0, np.array([1e-3, 2e-4, -3e-5]), np.diag([1e-12, 2e-12, 3e-12]))
-    a2 = codec.from_gnc_accel(codec.gnc_accel(avg))
-    assert (
-        a2.t_mark == 120.0
-        and np.array_equal(a2.accel, avg.accel)
-        and np.array_equal(a2.covariance, avg.covariance)
-    )
-    t, clk = codec.from_truth_clock(codec.truth_clock(5.0, 3.6e-3, 1.5e-10, 2e-15))
-    assert t == 5.0 and np.array_equal(clk, [3.6e-3, 1.5e-10, 2e-15])
+def _rows(rng, dtype: np.dtype, n: int) -> np.ndarray:
+    rows = np.zeros(n, dtype)
+    for name in dtype.names:
+        rows[name] = rng.uniform(0, 200, n)
+    return rows
 
 
-def test_rosbags_roundtrip() -> None:
-    _roundtrips(Codec(EPOCH.ros_stamp(), MessageTypes.rosbags()))
+# A random record of each topic; the test fails for a topic that has none.
+RECORDS = {
+    contract.CLOCK.name: _t,
+    contract.TRUTH_ODOM.name: lambda rng: OrbitState(_t(rng), rng.normal(size=3) * 1e7, rng.normal(size=3) * 1e3),
+    contract.TRUTH_CLOCK.name: lambda rng: TruthClock(_t(rng), rng.normal(size=3) * [1e-3, 1e-10, 1e-15]),
+    contract.TRUTH_THRUST.name: lambda rng: Thrust(_t(rng), rng.normal(size=3) * 1e-3),
+    contract.PSEUDORANGES.name: lambda rng: PseudorangeSet(_t(rng), _rows(rng, PSEUDORANGE_DTYPE, rng.integers(0, 13))),
+    contract.GNC_ACCEL.name: lambda rng: AveragedAcceleration(_t(rng), rng.normal(size=3) * 1e-3, _cov(rng, 3) * 1e-12),
+    contract.GEONS_STATE.name: lambda rng: Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 7, 1),
+    contract.GEONS_ODOM.name: lambda rng: Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 0, 0),
+    contract.GEONS_RESIDUALS.name: lambda rng: Residuals(_t(rng), _rows(rng, RESIDUAL_DTYPE, rng.integers(0, 9))),
+    contract.DIAGNOSTICS.name: lambda rng: Diagnostic(_t(rng), "/mms2/geons", int(rng.integers(0, 3)), "edits", {"used": "11", "é": "x"}),
+    contract.PROGRESS.name: lambda rng: Progress("/mms1/navigator", _t(rng), {"/mms1/gps/pseudoranges": 7}, bool(rng.integers(2)), "abc"),
+}  # fmt: skip
+
+
+def same(a, b) -> bool:
+    """Records equal field by field (arrays exactly)."""
+    if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+        return np.shape(a) == np.shape(b) and np.array_equal(a, b)
+    if dataclasses.is_dataclass(a):
+        return type(a) is type(b) and all(same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+    if isinstance(a, tuple):
+        return type(a) is type(b) and len(a) == len(b) and all(map(same, a, b))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same(a[k], b[k]) for k in a)
+    return a == b
+
+
+def _decoded_geons_odom(est: Estimate) -> OrbitState:
+    """geons/odom carries the estimate's position and velocity (and their covariance blocks)."""
+    return OrbitState(est.t, est.state[:3], est.state[3:6])
+
+
+def _expected(topic: contract.Topic, record):
+    return _decoded_geons_odom(record) if topic is contract.GEONS_ODOM else record
+
+
+def test_every_topic_has_a_record_generator() -> None:
+    assert set(RECORDS) == {t.name for t in contract.TOPICS}
+
+
+@pytest.mark.parametrize("topic", contract.TOPICS, ids=lambda t: t.name)
+def test_codec_matches_the_oracle_and_rosbags(topic: contract.Topic) -> None:
+    rng, store = np.random.default_rng(3), cdr.rosbags_typestore()
+    codec = Codec(EPOCH.ros_stamp(), child_frame_id="mms2")
+    oracle = ObjectCodec(EPOCH.ros_stamp(), MessageTypes.rosbags(), child_frame_id="mms2")
+    for _ in range(20):
+        record = RECORDS[topic.name](rng)
+        ours = topic.encode(codec, record)
+        theirs = bytes(store.serialize_cdr(getattr(oracle, topic.encode.__name__)(record), topic.type))
+        assert ours == theirs
+        assert same(topic.decode(codec, ours), _expected(topic, record))
+        read_back = getattr(oracle, topic.decode.__name__)(store.deserialize_cdr(ours, topic.type))
+        assert same(read_back, _expected(topic, record))
+        assert codec.time_of(ours) == (record if isinstance(record, float) else record.t)
 
 
 @pytest.mark.ros
-def test_rclpy_roundtrip_and_cross_decoding() -> None:
-    from rclpy.serialization import serialize_message
+@pytest.mark.parametrize("topic", contract.TOPICS, ids=lambda t: t.name)
+def test_codec_matches_rclpy(topic: contract.Topic) -> None:
+    from rclpy.serialization import deserialize_message, serialize_message
 
-    _roundtrips(Codec(EPOCH.ros_stamp(), MessageTypes.rclpy()))
-    live = Codec(EPOCH.ros_stamp(), MessageTypes.rclpy())
-    store = rosbags_typestore()
-    ps = _pset()
-    cdr = serialize_message(live.pseudoranges(ps))
-    decoded = store.deserialize_cdr(cdr, "sensor_msgs/msg/PointCloud2")
-    back = live.from_pseudoranges(decoded)  # a rosbags message read with the same code
-    assert np.array_equal(back.points, ps.points)
-    diag = live.diagnostics(3.0, "mms1/geons", 1, "edits", {"n_edited": 4})
-    d2 = store.deserialize_cdr(serialize_message(diag), "diagnostic_msgs/msg/DiagnosticArray")
-    assert d2.status[0].level == 1 and d2.status[0].values[0].value == "4"
+    package, _, name = topic.type.split("/")
+    cls = getattr(importlib.import_module(f"{package}.msg"), name)
+    rng = np.random.default_rng(4)
+    codec = Codec(EPOCH.ros_stamp(), child_frame_id="mms2")
+    oracle = ObjectCodec(EPOCH.ros_stamp(), MessageTypes.rclpy(), child_frame_id="mms2")
+    layout = cdr.layout(topic.type)
+    for _ in range(10):
+        record = RECORDS[topic.name](rng)
+        ours = topic.encode(codec, record)
+        theirs = serialize_message(getattr(oracle, topic.encode.__name__)(record))
+        keep = ~layout.padding_mask(layout.decode(ours))  # Fast-CDR leaves padding uninitialized
+        assert len(ours) == len(theirs)
+        assert np.array_equal(np.frombuffer(ours, np.uint8)[keep], np.frombuffer(theirs, np.uint8)[keep])
+        assert same(topic.decode(codec, theirs), _expected(topic, record))
+        assert same(getattr(oracle, topic.decode.__name__)(deserialize_message(ours, cls)), _expected(topic, record))
 
 
 def test_stamps_are_gps_seconds_since_1970_and_exact() -> None:
@@ -83,11 +133,13 @@ def test_stamps_are_gps_seconds_since_1970_and_exact() -> None:
     for t in (0.0, 10.0, 29.999999999, 518400.0, 1e-9):
         sec, ns = codec.stamp_parts(t)
         assert 0 <= ns < 10**9
-        stamp = type("T", (), {"sec": sec, "nanosec": ns})
-        assert abs(codec.time_of(stamp) - t) < 1e-9
+        assert abs(codec.time_of_parts(sec, ns) - t) < 1e-9
+        assert codec.time_from_ns(sec * 10**9 + ns) == codec.time_of_parts(sec, ns)
 
 
 def test_topic_names() -> None:
-    assert topic_name("mms3", SPACECRAFT_TOPICS[0]) == "/mms3/truth/odom"
-    assert split_topic("/mms3/gps/pseudoranges") == ("mms3", "gps/pseudoranges")
-    assert split_topic("/clock") == (None, "/clock")
+    assert contract.topic_name("mms3", contract.TRUTH_ODOM) == "/mms3/truth/odom"
+    assert contract.split_topic("/mms3/gps/pseudoranges") == ("mms3", "gps/pseudoranges")
+    assert contract.split_topic("/clock") == (None, "/clock")
+    assert contract.producer_of("/mms3/gps/pseudoranges") == "/mms3/navigator"
+    assert contract.producer_of("/clock") == contract.SIM_CLOCK

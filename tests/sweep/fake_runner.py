@@ -24,7 +24,9 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from nodes.analysis.synthetic import SyntheticSpacecraft, kepler_states, write_bag
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "support"))  # the synthetic bag writer
+from synthetic import SyntheticSpacecraft, kepler_states, write_bag
+
 from nodes.astro.constants import RE
 from nodes.astro.time import Epoch
 

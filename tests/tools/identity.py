@@ -3,11 +3,12 @@
 Runs, one after the other (one heavy job at a time), inside a private network namespace:
 
 - ``navloop run`` of every shipped scenario (``scenarios/*.yaml``): per topic, a SHA-256 of every
-  message's log time and CDR bytes in recorded order; ``metadata.yaml`` and ``counts.json`` whole
+  message's log time and CDR bytes in recorded order (diagnostics, which several nodes publish, per
+  node: the order between publishers is arrival order); ``metadata.yaml`` and ``counts.json`` whole
   (they hold simulated time only);
 - ``navloop analyze`` of each bag (no plots): ``report.json`` without the ``bag`` path;
-- the models without ROS (``nodes.launch.batch.run_models``) for every spacecraft: pseudorange sets,
-  GN&C averages and estimator outputs as raw numbers;
+- the models without ROS (``nodes.launch.batch.run_models``) for every spacecraft: each topic's records
+  encoded as the recorder holds them and digested like the bag's (``compare`` checks they equal it);
 - ``navloop lincov`` of every ``scenarios/lincov/*.yaml``: ``lincov.json`` without the ``file`` path.
 
 Usage::
@@ -15,9 +16,9 @@ Usage::
     python tests/tools/identity.py record DIR [--only NAME ...]   # DIR/digests.json (+ the bags)
     python tests/tools/identity.py compare A/digests.json B/digests.json
 
-The bags are read with rosbags directly and the batch records by attribute, so the fingerprint does not
-depend on the navloop code it checks. It runs the checkout it lives in (its ``nodes`` first on the path,
-commands started in it), so a clone at another commit can be checked with any navloop environment. ``compare`` prints one line per entry and exits 1 on a difference.
+Bags are read with rosbags directly. The tool runs the checkout it lives in (its ``nodes`` first on the
+path, commands started in it), so a clone at another commit can be checked with any navloop
+environment. ``compare`` prints one line per entry and exits 1 on a difference.
 """
 
 from __future__ import annotations
@@ -43,46 +44,54 @@ def _in_private_netns() -> None:
     if os.environ.get("NAVLOOP_NETNS") or os.geteuid() != 0 or not shutil.which("unshare"):
         return
     env = {**os.environ, "NAVLOOP_NETNS": "private"}
-    cmd = [
-        "unshare",
-        "-n",
-        "--",
-        "sh",
-        "-c",
-        'ip link set lo up && exec "$@"',
-        "sh",
-        sys.executable,
-        *sys.argv,
-    ]
-    raise SystemExit(subprocess.call(cmd, env=env))
+    shell = ["sh", "-c", 'ip link set lo up && exec "$@"', "sh"]
+    raise SystemExit(subprocess.call(["unshare", "-n", "--", *shell, sys.executable, *sys.argv], env=env))
 
 
 def _navloop(*args: str) -> float:
     t0 = time.monotonic()
-    subprocess.run(
-        [sys.executable, "-m", "nodes.cli", *args], check=True, cwd=ROOT, stdout=subprocess.DEVNULL
-    )
+    subprocess.run([sys.executable, "-m", "nodes.cli", *args], check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
     return time.monotonic() - t0
 
 
-def _sha(*parts: bytes) -> str:
-    h = hashlib.sha256()
-    for p in parts:
-        h.update(p)
-    return h.hexdigest()
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+class _Digests:
+    """A SHA-256 per stream of (log time, CDR bytes) messages."""
+
+    def __init__(self) -> None:
+        self.hashes: dict[str, hashlib._Hash] = {}
+        self.counts: dict[str, int] = {}
+
+    def add(self, stream: str, t_ns: int, data: bytes) -> None:
+        h = self.hashes.setdefault(stream, hashlib.sha256())
+        h.update(t_ns.to_bytes(8, "little", signed=True) + len(data).to_bytes(4, "little") + bytes(data))
+        self.counts[stream] = self.counts.get(stream, 0) + 1
+
+    def result(self, prefix: str) -> dict[str, str]:
+        return {f"{prefix} {s} ({self.counts[s]})": h.hexdigest() for s, h in sorted(self.hashes.items())}
+
+
+def _stream(topic: str, data: bytes) -> str:
+    """The topic, and for diagnostics (one topic, several publishers) the publishing node too."""
+    if not topic.endswith("/diagnostics"):
+        return topic
+    from rosbags.typesys import Stores, get_typestore
+
+    msg = get_typestore(Stores.ROS2_JAZZY).deserialize_cdr(data, "diagnostic_msgs/msg/DiagnosticArray")
+    return f"{topic} {msg.status[0].name}"
 
 
 def bag_digest(bag: Path) -> dict[str, str]:
     from rosbags.rosbag2 import Reader
 
-    hashes: dict[str, hashlib._Hash] = {}
-    counts: dict[str, int] = {}
+    digests = _Digests()
     with Reader(bag) as reader:
         for con, t_ns, data in reader.messages():
-            h = hashes.setdefault(con.topic, hashlib.sha256())
-            h.update(t_ns.to_bytes(8, "little", signed=True) + len(data).to_bytes(4, "little") + bytes(data))
-            counts[con.topic] = counts.get(con.topic, 0) + 1
-    out = {f"topic {t} ({counts[t]})": h.hexdigest() for t, h in sorted(hashes.items())}
+            digests.add(_stream(con.topic, bytes(data)), t_ns, data)
+    out = digests.result("topic")
     out["metadata.yaml"] = _sha((bag / "metadata.yaml").read_bytes())
     out["counts.json"] = _sha((bag / "counts.json").read_bytes())
     return out
@@ -94,39 +103,26 @@ def _json_without(path: Path, key: str) -> str:
     return _sha(json.dumps(data, sort_keys=True).encode())
 
 
-def _array_bytes(value) -> bytes:
-    import numpy as np
-
-    if value is None:
-        return b"none"
-    a = np.ascontiguousarray(value)
-    return str(a.dtype.descr).encode() + str(a.shape).encode() + a.tobytes()
-
-
 def batch_digest(scenario_path: Path) -> dict[str, str]:
+    """The batch run's records as the recorder would hold them: encoded by the contract, log time =
+    stamp, the payload zero-padded to 4 bytes as the middleware delivers it."""
+    from msgs_py import contract
+    from msgs_py.codec import Codec
     from nodes.launch.batch import run_models
     from nodes.scenario import load_scenario
 
     scenario = load_scenario(scenario_path)
-    out = {}
+    digests = _Digests()
     for sc in scenario.names:
         run = run_models(scenario, sc)
-        p = [_array_bytes([s.t_tag]) + _array_bytes(s.points) for s in run.pseudoranges]
-        a = [
-            _array_bytes([g.t_mark]) + _array_bytes(g.accel) + _array_bytes(g.covariance)
-            for g in run.averages
-        ]
-        e = [
-            _array_bytes([o.t, o.n_used, o.n_edited])
-            + _array_bytes(o.state)
-            + _array_bytes(o.covariance)
-            + _array_bytes(o.residuals)
-            for o in run.outputs
-        ]
-        out[f"batch {sc} pseudoranges ({len(p)})"] = _sha(*p)
-        out[f"batch {sc} averages ({len(a)})"] = _sha(*a)
-        out[f"batch {sc} estimates ({len(e)})"] = _sha(*e)
-    return out
+        codec = Codec(scenario.epoch.ros_stamp(), child_frame_id=sc)
+        for topic in contract.spacecraft_topics():
+            for record in run.records.get(topic.name, []):
+                data = topic.encode(codec, record)
+                data += bytes(-len(data) % 4)
+                sec, ns = codec.stamp_parts(record.t)
+                digests.add(_stream(contract.topic_name(sc, topic), data), sec * 1_000_000_000 + ns, data)
+    return digests.result("batch topic")
 
 
 def record(out_dir: Path, only: list[str]) -> None:
@@ -143,9 +139,7 @@ def record(out_dir: Path, only: list[str]) -> None:
             shutil.rmtree(bag)
         seconds[f"run {name}"] = _navloop("run", str(path), "--out", str(bag), "--quiet")
         d = bag_digest(bag)
-        seconds[f"analyze {name}"] = _navloop(
-            "analyze", str(bag), "--no-plots", "--out", str(bag / "analysis")
-        )
+        seconds[f"analyze {name}"] = _navloop("analyze", str(bag), "--no-plots", "--out", str(bag / "analysis"))
         d["report.json"] = _json_without(bag / "analysis" / "report.json", "bag")
         t0 = time.monotonic()
         d.update(batch_digest(path))
@@ -160,30 +154,33 @@ def record(out_dir: Path, only: list[str]) -> None:
         seconds[name] = _navloop("lincov", str(path), "--out", str(target), "--no-plots")
         digests[name] = {"lincov.json": _json_without(target / "lincov.json", "file")}
         print(f"{name}: 1 digest", flush=True)
-    commit = subprocess.run(
-        ["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True, text=True
-    ).stdout.strip()
-    dirty = bool(
-        subprocess.run(["git", "status", "--porcelain"], cwd=ROOT, capture_output=True, text=True).stdout
-    )
+    git = ["git", "-C", str(ROOT)]
+    commit = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
+    dirty = bool(subprocess.run([*git, "status", "--porcelain"], capture_output=True, text=True).stdout)
     result = {"commit": commit, "dirty": dirty, "seconds": seconds, "digests": digests}
     (out_dir / "digests.json").write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {out_dir / 'digests.json'}")
 
 
 def compare(a_path: Path, b_path: Path) -> int:
+    """Entry by entry; and in B, each batch stream against the bag's."""
     a, b = (json.loads(Path(p).read_text())["digests"] for p in (a_path, b_path))
     bad = 0
     for group in sorted(set(a) | set(b)):
         da, db = a.get(group, {}), b.get(group, {})
         keys = sorted(set(da) | set(db))
         diff = [k for k in keys if da.get(k) != db.get(k)]
-        print(
-            f"{group}: {'identical' if not diff else 'DIFFERENT'} ({len(keys) - len(diff)}/{len(keys)} equal)"
-        )
+        verdict = "identical" if not diff else "DIFFERENT"
+        print(f"{group}: {verdict} ({len(keys) - len(diff)}/{len(keys)} equal)")
         for k in diff:
             print(f"    {k}: {da.get(k, '-')[:12]} vs {db.get(k, '-')[:12]}")
-        bad += bool(diff)
+        batch = {k: v for k, v in db.items() if k.startswith("batch topic ")}
+        unequal = [k for k, v in batch.items() if db.get(k.removeprefix("batch ")) != v]
+        if batch:
+            print(f"    batch run = ROS run: {len(batch) - len(unequal)}/{len(batch)} streams")
+        for k in unequal:
+            print(f"    batch differs from the bag: {k}")
+        bad += bool(diff) + bool(unequal)
     return 1 if bad else 0
 
 

@@ -16,14 +16,12 @@ Every call returns ``GeonsOutput`` records (see ``outputs``) in time order.
 from nodes.roles.geons.config import GeonsConfig
 from nodes.roles.geons.filter import ACCEL_AVERAGE_S, GeonsFilter, LateAccelerationError
 from nodes.roles.geons.init import RNG_COMPONENT, initial_covariance, perturbed_initial_state
-from nodes.roles.geons.outputs import EDIT_NAMES, RESIDUAL_DTYPE, GeonsOutput
+from nodes.roles.geons.outputs import GeonsOutput
 from nodes.roles.geons.state import NAV9, StateLayout
 
 __all__ = [
     "ACCEL_AVERAGE_S",
-    "EDIT_NAMES",
     "NAV9",
-    "RESIDUAL_DTYPE",
     "RNG_COMPONENT",
     "GeonsConfig",
     "GeonsFilter",

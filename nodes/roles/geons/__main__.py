@@ -1,3 +1,4 @@
-from nodes.roles.geons.node import main
+from nodes.roles.geons.model import GeonsModel
+from nodes.sim.node import run_model
 
-raise SystemExit(main())
+raise SystemExit(run_model(GeonsModel))

@@ -27,18 +27,19 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from msgs_py.records import AveragedAcceleration, PseudorangeSet
-from nodes.astro.constants import C_LIGHT
-from nodes.roles.geons.config import GeonsConfig
-from nodes.roles.geons.measurement import min_ray_height, pseudorange_model
-from nodes.roles.geons.outputs import (
+from msgs_py.records import (
     EDIT_INVALID,
     EDIT_LOW_RAY,
     EDIT_NONE,
     EDIT_RESIDUAL,
     RESIDUAL_DTYPE,
-    GeonsOutput,
+    AveragedAcceleration,
+    PseudorangeSet,
 )
+from nodes.astro.constants import C_LIGHT
+from nodes.roles.geons.config import GeonsConfig
+from nodes.roles.geons.measurement import min_ray_height, pseudorange_model
+from nodes.roles.geons.outputs import GeonsOutput
 from nodes.roles.geons.state import NAV9, StateLayout
 from nodes.roles.geons.ud import bierman_update, thornton_update, ud_factor, ud_to_cov
 from nodes.roles.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix

@@ -1,3 +1,4 @@
-from nodes.roles.gnc_averager.node import main
+from nodes.roles.gnc_averager.model import GncAveragerModel
+from nodes.sim.node import run_model
 
-raise SystemExit(main())
+raise SystemExit(run_model(GncAveragerModel))

@@ -1,3 +1,4 @@
-from nodes.roles.navigator.node import main
+from nodes.roles.navigator.model import NavigatorModel
+from nodes.sim.node import run_model
 
-raise SystemExit(main())
+raise SystemExit(run_model(NavigatorModel))

@@ -14,6 +14,7 @@ import struct
 from pathlib import Path
 from typing import Any
 
+from nodes.bag import EPOCH_KEY, SCENARIO_KEY
 from nodes.bag.writer import BagWriter
 from nodes.sim.node import SimNode, run_node
 from nodes.sim.qos import RECORDED_QOS, reliable_keep_all
@@ -35,10 +36,7 @@ class RecorderNode(SimNode):
     def setup(self) -> None:
         if not self.param["bag"]:
             raise SystemExit(f"{self.name}: parameter 'bag' (output bag directory) is required")
-        custom = {
-            "navloop.epoch": self.scenario.epoch.to_iso("GPS"),
-            "navloop.scenario": self.scenario.to_yaml(),
-        }
+        custom = {EPOCH_KEY: self.scenario.epoch.to_iso("GPS"), SCENARIO_KEY: self.scenario.to_yaml()}
         self.bag = BagWriter(Path(self.param["bag"]), custom)
         qos = reliable_keep_all()
         for item in [i for i in self.param["topics"] if i]:

@@ -7,7 +7,8 @@ import datetime as dt
 import json
 from pathlib import Path
 
-from msgs_py.contract import GEONS_ODOM, GEONS_RESIDUALS, GEONS_STATE, RECORDER, producer_of
+from msgs_py.contract import DIAGNOSTICS, RECORDER, outputs_of, producer_of
+from nodes.bag import SCENARIO_KEY
 
 RERUNNABLE = ("geons",)
 
@@ -58,7 +59,7 @@ def _scenario_file(bag: Path, path: Path) -> Path:
     from nodes.bag.reader import custom_data
     from nodes.errors import UserError
 
-    text = custom_data(bag).get("navloop.scenario")
+    text = custom_data(bag).get(SCENARIO_KEY)
     if not text:
         raise UserError(f"{bag}: metadata.yaml custom_data has no navloop.scenario (not a navloop bag?)")
     path.write_text(text)
@@ -78,7 +79,7 @@ def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
     scenario = load_scenario(scenario_file)
     seed = int(meta.get("navloop.seed", scenario.seed))
     rerun = spacecraft_nodes(scenario.names, (args.rerun,))
-    replaced = {GEONS_STATE.name, GEONS_ODOM.name, GEONS_RESIDUALS.name}
+    replaced = {t.name for t in outputs_of(args.rerun) if t is not DIAGNOSTICS}
     inputs = [
         t
         for t in topic_types(args.bag)

@@ -16,20 +16,26 @@ from msgs_py.contract import CLOCK
 from nodes.sim.flow import NEVER
 from nodes.sim.node import SimNode, run_node
 
+CLOCK_STEP_S = 30.0  # simulated seconds between two /clock ticks
+
+
+def tick_times(duration_s: float, step_s: float = CLOCK_STEP_S) -> list[float]:
+    """Every tick's model time: 0, step, 2 step, ... and the end of the run last."""
+    return [min(k * step_s, duration_s) for k in range(math.ceil(duration_s / step_s - 1e-9) + 1)]
+
 
 class SimClock(SimNode):
     role = "sim_clock"
-    outputs = {CLOCK.name: CLOCK.type}
 
     def extra_parameters(self) -> dict[str, Any]:
-        return {"clock_step_s": 30.0, "window_s": 1800.0, "rate": 0.0, "nodes": [""]}
+        return {"clock_step_s": CLOCK_STEP_S, "window_s": 1800.0, "rate": 0.0, "nodes": [""]}
 
     def setup(self) -> None:
         self.step = float(self.param["clock_step_s"])
         self.window = float(self.param["window_s"])
         self.rate = float(self.param["rate"])
+        self.ticks = tick_times(self.scenario.duration_s, self.step)
         self.next_tick = 0
-        self.n_ticks = math.ceil(self.scenario.duration_s / self.step - 1e-9)
         self.t_start_wall: float | None = None
 
     def producers(self) -> dict[str, set[str]]:
@@ -45,8 +51,8 @@ class SimClock(SimNode):
             if not self._all_announced():
                 return
             self.t_start_wall = time.monotonic()
-        while self.next_tick <= self.n_ticks:
-            t = min(self.next_tick * self.step, self.scenario.duration_s)
+        while self.next_tick < len(self.ticks):
+            t = self.ticks[self.next_tick]
             if lowest < t - self.window:
                 return
             if self.rate > 0 and time.monotonic() - self.t_start_wall < t / self.rate:

@@ -1,3 +1,4 @@
-from nodes.roles.truth_world.node import main
+from nodes.roles.truth_world.model import TruthWorldModel
+from nodes.sim.node import run_model
 
-raise SystemExit(main())
+raise SystemExit(run_model(TruthWorldModel))

@@ -1,8 +1,10 @@
 """Synthetic navloop bags with errors known by construction: truth plus a chosen offset history.
 
 Used by the analysis tests, the analysis benchmark and the fake sweep runner. The bag is written the way
-the recorder writes it (rosbag2 version 9, MCAP storage, messages built by ``msgs_py.convert.Codec``,
-scenario epoch and scenario text in ``custom_data``), so the analysis reads it through the same path.
+the recorder writes it: ``nodes.bag.writer.BagWriter`` (rosbag2 version 9, MCAP storage), the run's
+topic list (``nodes.launch.graph.recorded_topics``), messages encoded from their records by the
+contract's codec, log time = stamp, scenario epoch and scenario text in ``custom_data``; so the analysis
+reads it through the same path as a recorded run.
 
 Truth orbits are two-body (Kepler) motion (``nodes.astro.elements``), exact and cheap; the offset
 history is whatever the caller adds to the truth to make the estimates.
@@ -17,12 +19,23 @@ import numpy as np
 import yaml
 
 from msgs_py import contract
-from msgs_py.convert import RESIDUAL_DTYPE, Codec, Estimate
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
-from nodes.analysis.bagio import EPOCH_KEY, SCENARIO_KEY, SpacecraftSeries
+from msgs_py.codec import Codec
+from msgs_py.records import (
+    PSEUDORANGE_DTYPE,
+    RESIDUAL_DTYPE,
+    AveragedAcceleration,
+    Estimate,
+    OrbitState,
+    PseudorangeSet,
+    Residuals,
+    Thrust,
+    TruthClock,
+)
+from nodes.analysis.bagio import SpacecraftSeries
 from nodes.astro.constants import MU_EARTH
 from nodes.astro.elements import keplerian_to_cartesian, mean_to_true_anomaly
 from nodes.astro.time import Epoch
+from nodes.bag import EPOCH_KEY, SCENARIO_KEY
 
 
 @dataclass
@@ -58,34 +71,29 @@ def _pseudoranges(t: float, n: int) -> PseudorangeSet:
     return PseudorangeSet(t, pts)
 
 
-def _messages(codec: Codec, sc: SyntheticSpacecraft, for_tools: bool):
-    """(t, topic, message) of one spacecraft, in no particular order."""
-    name = sc.name
-
-    def full(topic):
-        return contract.topic_name(name, topic)
-
+def _records(sc: SyntheticSpacecraft, for_tools: bool):
+    """(contract topic, record) of one spacecraft, in no particular order."""
     for t, rv, clk in zip(sc.truth_t, sc.truth_rv, sc.clock, strict=True):
-        yield t, full(contract.TRUTH_ODOM), codec.odometry(t, rv[:3], rv[3:], name)
-        yield t, full(contract.TRUTH_CLOCK), codec.truth_clock(t, *clk)
+        yield contract.TRUTH_ODOM, OrbitState(t, rv[:3], rv[3:])
+        yield contract.TRUTH_CLOCK, TruthClock(t, np.asarray(clk, float))
     meas_t = sc.est_t if sc.meas_t is None else sc.meas_t
     n_sv = np.full(len(meas_t), 6) if sc.n_sv is None else sc.n_sv
     for t, n in zip(meas_t, n_sv, strict=True):
-        yield t, full(contract.PSEUDORANGES), codec.pseudoranges(_pseudoranges(t, int(n)))
+        yield contract.PSEUDORANGES, _pseudoranges(t, int(n))
         if for_tools:
             rows = np.zeros(int(n), RESIDUAL_DTYPE)
             rows["prn"] = np.arange(1, int(n) + 1)
-            yield t, full(contract.GEONS_RESIDUALS), codec.residuals(t, rows)
+            yield contract.GEONS_RESIDUALS, Residuals(t, rows)
     cov = np.broadcast_to(sc.est_cov, (len(sc.est_t), 9, 9))
     for t, x, p in zip(sc.est_t, sc.est_state, cov, strict=True):
         est = Estimate(float(t), x, p, 6, 0)
-        yield t, full(contract.GEONS_STATE), codec.geons_state(est)
+        yield contract.GEONS_STATE, est
         if for_tools:
-            yield t, full(contract.GEONS_ODOM), codec.geons_odom(est, name)
+            yield contract.GEONS_ODOM, est
     if sc.accel_t is not None:
         for t, a in zip(sc.accel_t, sc.accel, strict=True):
-            yield t, full(contract.GNC_ACCEL), codec.gnc_accel(AveragedAcceleration(t, a, np.eye(3) * 1e-14))
-            yield t, full(contract.TRUTH_THRUST), codec.thrust(t, a)
+            yield contract.GNC_ACCEL, AveragedAcceleration(t, a, np.eye(3) * 1e-14)
+            yield contract.TRUTH_THRUST, Thrust(t, a)
 
 
 def write_bag(
@@ -99,26 +107,29 @@ def write_bag(
 
     ``for_tools=False`` leaves out what the analysis does not read (/clock, geons/odom, geons/residuals):
     a faster write."""
-    from rosbags.rosbag2 import StoragePlugin, Writer
-
-    from msgs_py.types import MessageTypes, rosbags_typestore
+    from nodes.bag.writer import BagWriter
+    from nodes.launch.graph import recorded_topics
+    from nodes.sim.qos import RECORDED_QOS
 
     path = Path(path)
-    codec, store = Codec(epoch.ros_stamp(), MessageTypes.rosbags()), rosbags_typestore()
-    items = [m for sc in spacecraft for m in _messages(codec, sc, for_tools)]
+    items = []  # (t, full topic, bytes)
+    for sc in spacecraft:
+        codec = Codec(epoch.ros_stamp(), child_frame_id=sc.name)
+        for topic, record in _records(sc, for_tools):
+            items.append((record.t, contract.topic_name(sc.name, topic), topic.encode(codec, record)))
+    codec = Codec(epoch.ros_stamp())
     if for_tools:
         items += [(t, contract.CLOCK.name, codec.clock(t)) for t in spacecraft[0].truth_t]
     items.sort(key=lambda item: item[0])
-    types = {topic: type(msg).__msgtype__ for _, topic, msg in items}
-    with Writer(path, version=9, storage_plugin=StoragePlugin.MCAP) as writer:
-        writer.set_custom_data(EPOCH_KEY, epoch.to_iso("GPS"))
-        writer.set_custom_data(SCENARIO_KEY, yaml.safe_dump(scenario, sort_keys=False))
-        conns = {
-            topic: writer.add_connection(topic, msgtype, typestore=store) for topic, msgtype in types.items()
-        }
-        for t, topic, msg in items:
-            sec, ns = codec.stamp_parts(t)
-            writer.write(conns[topic], sec * 1_000_000_000 + ns, store.serialize_cdr(msg, types[topic]))
+    custom = {EPOCH_KEY: epoch.to_iso("GPS"), SCENARIO_KEY: yaml.safe_dump(scenario, sort_keys=False)}
+    writer = BagWriter(path, custom)
+    for item in recorded_topics([sc.name for sc in spacecraft]):
+        name, _, type_name = item.partition("=")
+        writer.add_topic(name, type_name, RECORDED_QOS)
+    for t, topic, data in items:
+        sec, ns = codec.stamp_parts(t)
+        writer.write(topic, sec * 1_000_000_000 + ns, data)
+    writer.close()
     return path
 
 

@@ -1,4 +1,5 @@
-"""Navigator GPS receiver ROS node: one pseudorange set per 30-s mark from the true state and clock."""
+"""The Navigator receiver's part of a run (pure): one pseudorange set per 30-s mark from the true state
+and clock at that mark."""
 
 from __future__ import annotations
 
@@ -7,12 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from msgs_py.contract import PSEUDORANGES, TRUTH_CLOCK, TRUTH_ODOM
+from msgs_py.contract import DIAGNOSTICS, PSEUDORANGES, TRUTH_ODOM, node_name
+from msgs_py.records import Diagnostic
 from nodes.astro.frames import EarthRotation
 from nodes.rng import component_rng
 from nodes.roles.navigator.constellation import GpsConstellation
 from nodes.roles.navigator.receiver import NavigatorReceiver, ReceiverConfig
-from nodes.sim.node import Input, SimNode, run_node
 
 MEASUREMENT_INTERVAL_S = 30.0  # seed 000 Table 2: one measurement set every 30 s
 DIAGNOSTICS_INTERVAL_S = 600.0
@@ -31,52 +32,44 @@ def build_receiver(scenario, spacecraft: str, seed: int) -> NavigatorReceiver:
     )
 
 
-class NavigatorNode(SimNode):
+class NavigatorModel:
     role = "navigator"
-    outputs = {PSEUDORANGES.name: PSEUDORANGES.type}
 
-    @property
-    def inputs(self) -> tuple[Input, ...]:  # type: ignore[override]
-        truth = f"/{self.namespace}/truth_world"
-        return (
-            Input(TRUTH_ODOM.name, TRUTH_ODOM.type, truth, "from_odometry"),
-            Input(TRUTH_CLOCK.name, TRUTH_CLOCK.type, truth, "from_truth_clock"),
-        )
-
-    def setup(self) -> None:
-        self.receiver = build_receiver(self.scenario, self.namespace, self.seed)
+    def __init__(self, scenario, spacecraft: str, seed: int) -> None:
+        self.receiver = build_receiver(scenario, spacecraft, seed)
+        self.name = node_name(self.role, spacecraft)
+        self.end = scenario.duration_s
         self.orbit: dict[float, tuple[np.ndarray, np.ndarray]] = {}
         self.clock: dict[float, np.ndarray] = {}
         self.next_mark = 0.0
         self.n_sets = self.n_points = 0
+        self.watermark = -math.inf
 
-    def process(self, events: list[tuple[float, str, Any]], through: float) -> None:
+    def step(self, events: list[tuple[float, str, Any]], through: float) -> list[tuple[str, Any]]:
         for t, topic, record in events:
             if t % MEASUREMENT_INTERVAL_S:
                 continue  # truth between the marks is not needed
-            if topic.endswith(TRUTH_ODOM.name):
-                self.orbit[t] = record[1], record[2]
+            if topic == TRUTH_ODOM.name:
+                self.orbit[t] = record.r, record.v
             else:
-                self.clock[t] = record[1]
-        through = min(through, self.scenario.duration_s)
+                self.clock[t] = record.clock
+        through = min(through, self.end)
         marks = []
-        while (
-            self.next_mark <= through + 1e-9 and self.next_mark in self.orbit and self.next_mark in self.clock
-        ):
+        while self.next_mark <= through + 1e-9 and self.next_mark in self.orbit and self.next_mark in self.clock:
             marks.append(self.next_mark)
             self.next_mark += MEASUREMENT_INTERVAL_S
-        if marks:
-            self._measure(marks)
-        self.set_watermark(through if math.isfinite(through) else self.scenario.duration_s)
+        self.watermark = through
+        return self._measure(marks) if marks else []
 
-    def _measure(self, marks: list[float]) -> None:
+    def _measure(self, marks: list[float]) -> list[tuple[str, Any]]:
         """All the marks the truth has reached, in one vectorised call (the same sets as one by one)."""
         r = np.array([self.orbit[t][0] for t in marks])
         v = np.array([self.orbit.pop(t)[1] for t in marks])
         clock = np.array([self.clock.pop(t) for t in marks])
         sets, statuses = self.receiver.measure_batch(np.array(marks), r, v, clock)
+        out: list[tuple[str, Any]] = []
         for pset, st in zip(sets, statuses, strict=True):
-            self.publish(PSEUDORANGES.name, self.codec.pseudoranges(pset))
+            out.append((PSEUDORANGES.name, pset))
             self.n_sets += 1
             self.n_points += len(pset.points)
             if pset.t_tag % DIAGNOSTICS_INTERVAL_S == 0:
@@ -86,14 +79,6 @@ class NavigatorNode(SimNode):
                     "visible": st.n_visible,
                     "tracked": st.n_tracked,
                 }
-                self.diagnostics(
-                    pset.t_tag, 0, "receiver on" if st.receiver_on else "receiver off (power limit)", values
-                )
-
-
-def main() -> int:
-    return run_node(NavigatorNode)
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
+                message = "receiver on" if st.receiver_on else "receiver off (power limit)"
+                out.append((DIAGNOSTICS.name, Diagnostic(pset.t_tag, self.name, 0, message, values)))
+        return out
