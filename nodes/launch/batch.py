@@ -38,6 +38,13 @@ class BatchRun:
         """The estimator's estimates (geons/state)."""
         return self.records.get(contract.GEONS_STATE.name, [])
 
+    def series(self, name: str):
+        """The run as the analysis reads it from the bag the emulator would record
+        (``nodes.analysis.bagio.SpacecraftSeries`` of spacecraft ``name``)."""
+        from nodes.analysis.bagio import series_of_records
+
+        return series_of_records(name, self.records)
+
 
 def _time(record: Any) -> float:
     return record if isinstance(record, float) else record.t  # /clock's record is the time itself

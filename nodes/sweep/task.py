@@ -173,14 +173,14 @@ def estimator_digest(series) -> str:
 def batch_bag(task: Task):
     """The models of every spacecraft of the task, as the analysis' ``Bag`` (the records the ROS run
     records, as the analysis reads them)."""
-    from nodes.analysis.bagio import Bag, series_of_records
+    from nodes.analysis.bagio import Bag
     from nodes.launch.batch import run_models
     from nodes.scenario import parse_scenario
 
     scenario = parse_scenario(task.scenario, Path(f"{task.slug}.yaml"))
     spacecraft = {}
     for name in scenario.names:
-        spacecraft[name] = series_of_records(name, run_models(scenario, name, task.seed).records)
+        spacecraft[name] = run_models(scenario, name, task.seed).series(name)
     return Bag(Path(f"batch:{task.slug}/seed-{task.seed}"), scenario.epoch, task.scenario, spacecraft)
 
 
