@@ -423,13 +423,6 @@ def decode(type_name: str, data: bytes) -> list:
     return layout(type_name).decode(data)
 
 
-def canonical(type_name: str, data: bytes) -> bytes:
-    """``data`` with zero padding: rclpy (Fast-CDR) leaves padding bytes uninitialized, so compare
-    serialized messages byte for byte through this."""
-    lay = layout(type_name)
-    return lay.encode(lay.decode(data))
-
-
 def decode_stamp(data: bytes) -> tuple[int, int]:
     """(sec, nanosec) of a message that starts with a ``builtin_interfaces/Time`` (a header or a clock)."""
     return _STAMP.unpack_from(data, 4)

@@ -43,6 +43,7 @@ class Thrust(NamedTuple):
     t: float
     accel: np.ndarray  # (3,)
 
+
 # One tracked GPS SV in a measurement set: exactly the fields of gps/pseudoranges (PointCloud2).
 PSEUDORANGE_DTYPE = np.dtype(
     [

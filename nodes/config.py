@@ -1,52 +1,278 @@
-"""Building the sensor-model parameter dataclasses from plain mappings (scenario YAML sections).
+"""One way to read configuration: YAML files, their fields, and parameter dataclasses built from mappings.
 
-Errors name the section, the field and the offending value, so a scenario author can fix the file.
+Every file kind (scenario, sweep, lincov, node parameters) is read with :func:`load_yaml` and checked
+through :class:`Fields`; a parameter section becomes its dataclass through :func:`parameters`, each
+field checked against its annotation. A problem is one line, ``<file>: <field>: <value>: <problem>``
+(:class:`nodes.errors.ConfigError`, exit status 2). Numbers are YAML numbers: text is never a number,
+and floats are read as an engineer writes them (``1e-14``, ``1.0e6``, ``5.184e5``), which PyYAML's YAML
+1.1 rules would read as text.
+
+Model classes check their own values with :func:`require`, which raises :class:`FieldError` (field,
+value, problem); the reader that knows the file and the section's place in it turns it into the line.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import re
+import types
+import typing
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any, TypeVar
 
+import yaml
+
+from nodes.errors import ConfigError
+
 T = TypeVar("T")
+REQUIRED: Any = type("Required", (), {"__repr__": lambda self: "REQUIRED"})()
 
 
-def params_from_mapping(cls: type[T], mapping: Mapping[str, Any] | None, section: str) -> T:
-    """``cls(**mapping)`` for a parameter dataclass. Numeric and boolean fields are type-checked (None
-    only where the annotation allows it); others (strings, tuples) are passed on for the class's own
-    ``__post_init__`` checks. Unknown fields and bad values raise ``ValueError`` naming them."""
-    mapping = dict(mapping or {})
-    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    unknown = sorted(set(mapping) - set(fields))
-    if unknown:
-        raise ValueError(f"{section}: unknown field(s) {unknown}; known: {sorted(fields)}")
-    values = {}
-    for name, value in mapping.items():
-        if value is None and "None" in str(fields[name].type):
-            values[name] = None
-            continue
-        default = getattr(cls, name, None)
-        values[name] = _coerce(value, default, f"{section}.{name}")
-    return cls(**values)
+class FieldError(ValueError):
+    """A bad value of a field, found where the file is not known: ``field: value: problem``."""
 
+    def __init__(self, field: str, value: Any, problem: str) -> None:
+        super().__init__(f"{field}: {value!r}: {problem}")
+        self.field, self.value, self.problem = field, value, problem
 
-def _coerce(value: Any, default: Any, where: str) -> Any:
-    if isinstance(default, bool):
-        if not isinstance(value, bool):
-            raise ValueError(f"{where}: expected true/false, got {value!r}")
-        return value
-    if isinstance(default, float | int) and default is not None:
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f"{where}: expected a number, got {value!r}")
-        if not math.isfinite(value):
-            raise ValueError(f"{where}: expected a finite number, got {value!r}")
-        return float(value) if isinstance(default, float) else value
-    return value
+    def within(self, prefix: str) -> FieldError:
+        """The same error, its field under ``prefix`` (``"spacecraft[mms1].receiver"``)."""
+        return FieldError(f"{prefix}.{self.field}" if prefix else self.field, self.value, self.problem)
 
 
 def require(condition: bool, where: str, value: Any, what: str) -> None:
-    """Raise ``ValueError("<where> = <value>: must be <what>")`` unless ``condition``."""
+    """Raise ``FieldError(where, value, "must be <what>")`` unless ``condition``."""
     if not condition:
-        raise ValueError(f"{where} = {value!r}: must be {what}")
+        raise FieldError(where, value, f"must be {what}")
+
+
+# ---- YAML ---------------------------------------------------------------------------------------------
+class _Loader(yaml.SafeLoader):
+    """Safe YAML, plus: floats as engineers write them (YAML 1.1 wants a dot and a signed exponent),
+    and a repeated key is an error instead of the last one silently winning."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep)
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def parse_yaml(text: str, source: str | Path) -> Any:
+    """The YAML document ``text`` (from ``source``, for the error line)."""
+    try:
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
+        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
+        raise ConfigError(
+            f"{source}: malformed YAML: {where}{getattr(exc, 'problem', None) or exc}"
+        ) from None
+
+
+def load_yaml(path: str | Path) -> Any:
+    """A YAML file's content, or a ConfigError naming the file."""
+    try:
+        text = Path(path).read_text()
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    return parse_yaml(text, path)
+
+
+def load_mapping(path: str | Path, what: str) -> Fields:
+    """The top-level mapping of a configuration file (``what`` it should hold, for the error)."""
+    data = load_yaml(path)
+    if not isinstance(data, dict):
+        raise ConfigError(f"{path}: expected a mapping of {what} at the top level")
+    return Fields(path, data)
+
+
+# ---- values -------------------------------------------------------------------------------------------
+def check_value(value: Any, kind: Any, field: str) -> Any:
+    """``value`` as the annotation ``kind`` wants it (ints as floats for a float field, lists as tuples
+    for a tuple field), or FieldError. Understood: float, int, bool, str, X | None, tuple[X, ...],
+    tuple[X, Y, ...], list[X], dict/Mapping, Any; anything else passes unchecked."""
+    origin, args = typing.get_origin(kind), typing.get_args(kind)
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        rest = [a for a in args if a is not type(None)]
+        if len(rest) == 1:
+            return check_value(value, rest[0], field)
+        return value
+    if kind is float:
+        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
+            raise FieldError(field, value, "expected a finite number" + _unit_hint(field, value))
+        return float(value)
+    if kind is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise FieldError(field, value, "expected a whole number")
+        return value
+    if kind is bool:
+        if not isinstance(value, bool):
+            raise FieldError(field, value, "expected true or false")
+        return value
+    if kind is str:
+        if not isinstance(value, str):
+            raise FieldError(field, value, "expected text")
+        return value
+    if origin in (tuple, list):
+        if not isinstance(value, list | tuple):
+            raise FieldError(field, value, f"expected a list of {_name(args[0]) if args else 'values'}")
+        if origin is tuple and args and args[-1] is not Ellipsis and len(value) != len(args):
+            raise FieldError(field, value, f"expected a list of {len(args)} {_name(args[0])}s")
+        kinds = [args[0]] * len(value) if origin is list or args[-1:] == (Ellipsis,) else list(args)
+        items = [
+            check_value(v, k, f"{field}[{i}]") for i, (v, k) in enumerate(zip(value, kinds, strict=True))
+        ]
+        return tuple(items) if origin is tuple else items
+    if kind in (dict, Mapping) or origin in (dict, Mapping):
+        if not isinstance(value, Mapping):
+            raise FieldError(field, value, "expected a mapping")
+        return dict(value)
+    return value
+
+
+def _name(kind: Any) -> str:
+    return {float: "number", int: "whole number", str: "text", bool: "true/false"}.get(kind, str(kind))
+
+
+def _unit_hint(field: str, value: Any) -> str:
+    """A hint for ``"6 days"`` in ``duration_s``: the unit is in the name, the value a plain number."""
+    unit = field.rsplit("_", 1)[-1] if "_" in field else ""
+    return (
+        f" (a plain number, in the unit the name gives: '{unit}')" if isinstance(value, str) and unit else ""
+    )
+
+
+def parameters(cls: type[T], mapping: Mapping[str, Any] | None, section: str = "") -> T:
+    """``cls(**mapping)`` for a parameter dataclass, every field checked against its annotation; unknown
+    fields and bad values raise FieldError with the field relative to the section (the class's own
+    checks may name it ``<section>.<field>``)."""
+    mapping = dict(mapping or {})
+    hints = typing.get_type_hints(cls)
+    known = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
+    for name in mapping:
+        if name not in known:
+            raise FieldError(name, mapping[name], f"unknown field (known: {', '.join(sorted(known))})")
+    values = {name: check_value(v, hints[name], name) for name, v in mapping.items()}
+    try:
+        return cls(**values)
+    except FieldError as exc:
+        field = exc.field.removeprefix(f"{section}.") if section else exc.field
+        raise FieldError(field, exc.value, exc.problem) from None
+
+
+def with_case(cls: type[T], mapping: Mapping[str, Any] | None, section: str, cases: Mapping[str, tuple], fields: tuple[str, ...]) -> T:  # fmt: skip
+    """A parameter dataclass from a section whose ``case:`` selects a row of a table (``cases``: case ->
+    the values of ``fields``), its other fields overriding the row."""
+    mapping = dict(mapping or {})
+    case = mapping.pop("case", "baseline")
+    if case not in cases:
+        raise FieldError("case", case, f"must be one of {sorted(cases)}")
+    return parameters(cls, dict(zip(fields, cases[case], strict=True)) | mapping, section)
+
+
+# ---- files --------------------------------------------------------------------------------------------
+class Fields:
+    """Typed access to one mapping of a configuration file; every problem is a ConfigError
+    ``<file>: <field>: <value>: <problem>`` naming the field by its path in the file."""
+
+    def __init__(self, source: str | Path, data: Mapping[str, Any], where: str = "") -> None:
+        self.source, self.data, self.where = source, data, where
+
+    def path(self, key: str | int) -> str:
+        if isinstance(key, int):
+            return f"{self.where}[{key}]"
+        return f"{self.where}.{key}" if self.where else key
+
+    def fail(self, key: str | int, problem: str, value: Any = REQUIRED) -> typing.NoReturn:
+        where = self.path(key) if key != "" else self.where or "top level"
+        text = problem if value is REQUIRED else f"{value!r}: {problem}"
+        raise ConfigError(f"{self.source}: {where}: {text}")
+
+    def error(self, exc: FieldError) -> typing.NoReturn:
+        """A FieldError of this mapping's section, as the file's error line."""
+        where = exc.within(self.where)
+        raise ConfigError(f"{self.source}: {where.field}: {where.value!r}: {where.problem}") from None
+
+    def call(self, key: str, fn, *args, **kwargs):
+        """``fn(*args, **kwargs)``: a FieldError it raises names a field of this mapping; another
+        ValueError is reported at ``key``."""
+        try:
+            return fn(*args, **kwargs)
+        except FieldError as exc:
+            self.error(exc)
+        except (ValueError, TypeError) as exc:
+            self.fail(key, str(exc))
+
+    def known(self, allowed) -> None:
+        for key in self.data:
+            if key not in allowed:
+                self.fail(key, f"unknown field (known: {', '.join(sorted(allowed))})", self.data[key])
+
+    def get(self, key: str, kind: Any, default: Any = REQUIRED) -> Any:
+        """The value at ``key`` as the annotation ``kind`` wants it; ``default`` when missing or null."""
+        if key not in self.data or (self.data[key] is None and default is not REQUIRED):
+            if default is REQUIRED:
+                self.fail(key, "missing (required)")
+            return default
+        try:
+            return check_value(self.data[key], kind, key)
+        except FieldError as exc:
+            self.error(exc)
+
+    def number(self, key: str, default: Any = REQUIRED) -> float:
+        return self.get(key, float, default)
+
+    def check(self, key: str, value: Any, ok: bool, problem: str) -> Any:
+        """``value`` (read from ``key``) if ``ok``, else the error ``key: value: problem``."""
+        if not ok:
+            self.fail(key, problem, value)
+        return value
+
+    def at(self, key: str | int) -> Fields:
+        """This mapping's field ``key`` as a location (for errors), whatever it holds."""
+        value = self.data.get(key) if isinstance(key, str) else None
+        return Fields(self.source, value if isinstance(value, Mapping) else {}, self.path(key))
+
+    def sub(self, key: str, default: Any = REQUIRED) -> Fields:
+        """The mapping at ``key`` (``default``: a mapping used when it is missing)."""
+        return Fields(self.source, self.get(key, dict, default), self.path(key))
+
+    def each(self, key: str, default: Any = REQUIRED) -> list[Fields]:
+        """The mappings of the list at ``key``."""
+        items = self.get(key, list, default)
+        out = []
+        for i, item in enumerate(items):
+            if not isinstance(item, Mapping):
+                Fields(self.source, {}, self.path(key)).fail(i, "expected a mapping", item)
+            out.append(Fields(self.source, item, f"{self.path(key)}[{i}]"))
+        return out
+
+    def build(self, make):
+        """``make(mapping)`` of this mapping (a parameters object), its errors at their field here."""
+        try:
+            return make(self.data)
+        except FieldError as exc:
+            self.error(exc)
+        except (ValueError, TypeError) as exc:
+            self.fail("", str(exc))
+
+    def params(self, cls: type[T], section: str = "") -> T:
+        """This mapping as the parameter dataclass ``cls`` (see :func:`parameters`)."""
+        return self.build(lambda mapping: parameters(cls, mapping, section))

@@ -11,3 +11,7 @@ class UserError(Exception):
 
 class BagError(UserError):
     """The path is not a readable navloop bag (the message names the path and the problem)."""
+
+
+class ConfigError(UserError):
+    """A configuration problem (a file, a field, a node parameter): ``<file>: <field>: <value>: <problem>``."""

@@ -29,7 +29,8 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
              kind: formation_maintenance|apogee_raising, label: M1}
         uso_clock: {...}             # any model section again: overrides the scenario-wide one
 
-Every problem is reported as ``<file>: <field>: <problem>`` (:class:`ScenarioError`).
+Every problem is reported as ``<file>: <field>: <value>: <problem>`` (``nodes.errors.ConfigError``,
+through the shared machinery of ``nodes.config``).
 """
 
 from __future__ import annotations
@@ -37,17 +38,17 @@ from __future__ import annotations
 import copy
 import importlib
 import itertools
-import math
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import yaml
 
-from nodes.errors import UserError
+from nodes.config import Fields, load_mapping, parameters
+from nodes.errors import ConfigError
 
 SPACECRAFT_NAMES = ("mms1", "mms2", "mms3", "mms4")
 # Model sections and the constructor that validates each one (a mapping -> parameters object).
@@ -70,33 +71,6 @@ TOP_LEVEL = {
     *MODEL_SECTIONS,
 }
 TRUTH_STEPS = (1.0, 2.0, 5.0, 10.0)
-
-
-class _ScenarioLoader(yaml.SafeLoader):
-    """Safe YAML, plus: floats like ``1e-14`` or ``5.184e5`` (YAML 1.1 wants a dot and a signed
-    exponent), and a repeated key is an error instead of the last one silently winning."""
-
-    def construct_mapping(self, node, deep=False):
-        seen = set()
-        for key_node, _ in node.value:
-            key = self.construct_object(key_node, deep=deep)
-            if key in seen:
-                raise yaml.constructor.ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep)
-
-
-_ScenarioLoader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
-
-
-class ScenarioError(UserError):
-    """A scenario file problem, naming the file and the field."""
 
 
 @dataclass(frozen=True)
@@ -127,7 +101,7 @@ class Scenario:
         for sc in self.spacecraft:
             if sc.name == name:
                 return sc
-        raise ScenarioError(f"{self.path}: spacecraft: no spacecraft named {name!r} (have {self.names})")
+        raise ConfigError(f"{self.path}: spacecraft: {name!r}: no such spacecraft (have {self.names})")
 
     @property
     def names(self) -> list[str]:
@@ -144,18 +118,7 @@ class Scenario:
 def load_scenario(path: str | Path, overrides: Mapping[str, Any] | None = None) -> Scenario:
     """Read, merge ``overrides`` (a nested mapping) into, and validate a scenario file."""
     path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(f"{path}: cannot read: {exc.strerror}") from None
-    try:
-        mapping = yaml.load(text, Loader=_ScenarioLoader)  # a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None) or getattr(exc, "context_mark", None)
-        where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark else ""
-        raise ScenarioError(f"{path}: malformed YAML: {where}{getattr(exc, 'problem', exc)}") from None
-    if not isinstance(mapping, dict):
-        raise ScenarioError(f"{path}: expected a mapping of scenario fields at the top level")
+    mapping = load_mapping(path, "scenario fields").data
     if overrides:
         mapping = deep_merge(mapping, overrides)
     return parse_scenario(mapping, path)
@@ -173,155 +136,128 @@ def deep_merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[st
 
 
 def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
-    f = _Fields(path)
-    f.known(mapping, TOP_LEVEL, "")
-    name = f.get(mapping, "name", str, required=True)
-    if not re.fullmatch(r"[A-Za-z0-9_-]+", name):
-        f.fail("name", f"{name!r} may only hold letters, digits, '_' and '-'")
+    f = Fields(path, mapping)
+    f.known(TOP_LEVEL)
+    name = f.get("name", str)
+    f.check(
+        "name",
+        name,
+        bool(re.fullmatch(r"[A-Za-z0-9_-]+", name)),
+        "may only hold letters, digits, '_' and '-'",
+    )
     from nodes.astro.time import Epoch
 
-    epoch_text = f.get(mapping, "epoch", str, required=True)
-    epoch = f.call("epoch", lambda: Epoch.from_iso(epoch_text, "GPS"))
-    duration = f.number(mapping, "duration_s", required=True)
-    if duration <= 0:
-        f.fail("duration_s", f"{duration!r}: must be > 0")
-    seed = f.get(mapping, "seed", int, default=0)
-    truth = f.get(mapping, "truth", dict, default={})
-    f.known(truth, {"output_step_s", "force_model"}, "truth")
-    step = f.number(truth, "output_step_s", default=10.0, where="truth.")
-    if step not in TRUTH_STEPS:
-        f.fail(
-            "truth.output_step_s",
-            f"{step!r}: must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
-        )
-    onboard = f.get(mapping, "onboard", dict, default={})
-    f.known(onboard, {"force_model", "spacecraft"}, "onboard")
+    epoch_text = f.get("epoch", str)
+    epoch = f.call("epoch", Epoch.from_iso, epoch_text, "GPS")
+    duration = f.number("duration_s")
+    f.check("duration_s", duration, duration > 0, "must be > 0")
+    seed = f.get("seed", int, 0)
+    truth = f.sub("truth", {})
+    truth.known({"output_step_s", "force_model"})
+    step = truth.number("output_step_s", 10.0)
+    truth.check(
+        "output_step_s",
+        step,
+        step in TRUTH_STEPS,
+        f"must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
+    )
+    onboard = f.sub("onboard", {})
+    onboard.known({"force_model", "spacecraft"})
     from nodes.astro import forces
 
-    truth_fm = _force_model(f, truth, forces.truth_default(), "truth.force_model")
-    onboard_fm = _force_model(f, onboard, forces.onboard_default(), "onboard.force_model")
-    global_sections = {s: f.get(mapping, s, dict, default={}) for s in MODEL_SECTIONS}
-    entries = f.get(mapping, "spacecraft", list, required=True)
+    truth_fm = truth.sub("force_model", {}).build(lambda m: _with(forces.truth_default(), m))
+    onboard_fm = onboard.sub("force_model", {}).build(lambda m: _with(forces.onboard_default(), m))
+    global_sections = {s: f.get(s, dict, {}) for s in MODEL_SECTIONS}
+    entries = f.each("spacecraft")
     if not 1 <= len(entries) <= len(SPACECRAFT_NAMES):
         f.fail("spacecraft", f"{len(entries)} entries: need 1 to {len(SPACECRAFT_NAMES)}")
-    spacecraft = tuple(
-        _spacecraft(f, e, i, global_sections, onboard.get("spacecraft", {}), duration)
-        for i, e in enumerate(entries)
-    )
+    onboard_sc = onboard.sub("spacecraft", {})
+    spacecraft = tuple(_spacecraft(e, global_sections, onboard_sc, duration) for e in entries)
     names = [sc.name for sc in spacecraft]
-    if len(set(names)) != len(names):
-        f.fail("spacecraft", f"names {names}: each spacecraft may appear once")
-    for section, params in global_sections.items():  # as written first, so errors name the right section
-        f.call(section, _construct, section, params)
+    f.check("spacecraft", names, len(set(names)) == len(names), "each spacecraft may appear once")
+    for section in MODEL_SECTIONS:  # as written first, so errors name the right section
+        f.sub(section, {}).build(lambda p, s=section: _construct(s, p))
     for sc in spacecraft:  # every model section must build, for every spacecraft, before anything starts
         for section, params in sc.sections.items():
-            if MODEL_SECTIONS[section]:
-                f.call(f"spacecraft[{sc.name}].{section}", _construct, section, params)
+            Fields(path, params, f"spacecraft[{sc.name}].{section}").build(
+                lambda p, s=section: _construct(s, p)
+            )
     return Scenario(name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, dict(mapping))
 
 
-def _force_model(f: _Fields, section: Mapping, default: Any, where: str) -> Any:
-    values = f.get(section, "force_model", dict, default={}, where=where.rsplit(".", 1)[0] + ".")
-    known = {fl.name for fl in fields(default)}
-    f.known(values, known, where)
-    if "third_bodies" in values:
-        bodies = values["third_bodies"]
-        if bodies is not None and not isinstance(bodies, list):
-            f.fail(f"{where}.third_bodies", f"{bodies!r}: expected a list, e.g. [sun, moon]")
-        values = {**values, "third_bodies": tuple(bodies or ())}
-    return f.call(where, lambda: default.with_(**values))
+def _with(default: Any, mapping: Mapping[str, Any]) -> Any:
+    """``default`` with the fields of ``mapping`` changed, each checked against its annotation."""
+    return parameters(type(default), {**default.__dict__, **mapping})
 
 
-def _spacecraft(f: _Fields, entry: Any, i: int, global_sections: dict, onboard_sc: Mapping, duration: float):
-    where = f"spacecraft[{i}]"
-    if not isinstance(entry, dict):
-        f.fail(where, "expected a mapping with name, initial, properties, burns")
-    f.known(entry, {"name", "initial", "properties", "burns", *MODEL_SECTIONS}, where)
-    name = f.get(entry, "name", str, required=True, where=where + ".")
-    if name not in SPACECRAFT_NAMES:
-        f.fail(f"{where}.name", f"{name!r}: unknown spacecraft, expected one of {SPACECRAFT_NAMES}")
-    where = f"spacecraft[{name}]"
+def _spacecraft(entry: Fields, global_sections: dict, onboard_sc: Fields, duration: float):
+    entry.known({"name", "initial", "properties", "burns", *MODEL_SECTIONS})
+    name = entry.get("name", str)
+    entry.check(
+        "name", name, name in SPACECRAFT_NAMES, f"unknown spacecraft, expected one of {SPACECRAFT_NAMES}"
+    )
+    entry = Fields(entry.source, entry.data, f"spacecraft[{name}]")
     from nodes.astro.spacecraft import SpacecraftProperties
 
-    props_map = f.get(entry, "properties", dict, default={}, where=where + ".")
-    f.known(props_map, {fl.name for fl in fields(SpacecraftProperties)}, f"{where}.properties")
-    for key in props_map:
-        f.number(props_map, key, where=f"{where}.properties.")
-    props = f.call(f"{where}.properties", lambda: SpacecraftProperties(**props_map))
-    f.known(onboard_sc, {fl.name for fl in fields(SpacecraftProperties)}, "onboard.spacecraft")
-    for key in onboard_sc:
-        f.number(onboard_sc, key, where="onboard.spacecraft.")
-    onboard_props = f.call(
-        "onboard.spacecraft", lambda: SpacecraftProperties(**{**props.__dict__, **onboard_sc})
-    )
-    state = _initial_state(
-        f, f.get(entry, "initial", dict, required=True, where=where + "."), f"{where}.initial"
-    )
-    burns, labels = _burns(f, f.get(entry, "burns", list, default=[], where=where + "."), where, duration)
-    sections = {
-        s: deep_merge(global_sections[s], f.get(entry, s, dict, default={}, where=where + "."))
-        for s in MODEL_SECTIONS
-    }
+    props = entry.sub("properties", {}).params(SpacecraftProperties)
+    onboard_props = onboard_sc.build(lambda m: _with(props, m))
+    state = _initial_state(entry.sub("initial"))
+    burns, labels = _burns(entry, duration)
+    sections = {s: deep_merge(global_sections[s], entry.get(s, dict, {})) for s in MODEL_SECTIONS}
     return SpacecraftConfig(name, state, props, onboard_props, burns, labels, sections)
 
 
-def _initial_state(f: _Fields, initial: Mapping, where: str) -> np.ndarray:
-    f.known(initial, {"keplerian", "cartesian"}, where)
-    if len(initial) != 1:
-        f.fail(where, "give exactly one of 'keplerian' or 'cartesian'")
-    if "cartesian" in initial:
-        c = f.get(initial, "cartesian", dict, where=where + ".")
-        f.known(c, {"r_m", "v_m_per_s"}, f"{where}.cartesian")
-        r = f.vector(c, "r_m", f"{where}.cartesian.")
-        v = f.vector(c, "v_m_per_s", f"{where}.cartesian.")
-        return np.concatenate([r, v])
-    k = f.get(initial, "keplerian", dict, where=where + ".")
+def _initial_state(initial: Fields) -> np.ndarray:
+    initial.known({"keplerian", "cartesian"})
+    if len(initial.data) != 1:
+        initial.fail("", "give exactly one of 'keplerian' or 'cartesian'")
+    vector = tuple[float, float, float]
+    if "cartesian" in initial.data:
+        c = initial.sub("cartesian")
+        c.known({"r_m", "v_m_per_s"})
+        return np.concatenate([c.get("r_m", vector), c.get("v_m_per_s", vector)])
+    k = initial.sub("keplerian")
     keys = ("a_m", "e", "i_deg", "raan_deg", "argp_deg", "nu_deg")
-    f.known(k, set(keys), f"{where}.keplerian")
-    a, e, *angles = (f.number(k, key, required=True, where=f"{where}.keplerian.") for key in keys)
+    k.known(set(keys))
+    a, e, *angles = (k.number(key) for key in keys)
     if not (a > 6.4e6 and 0 <= e < 1 and a * (1 - e) > 6.4e6):
-        f.fail(
-            f"{where}.keplerian",
-            f"a_m={a!r}, e={e!r}: need an ellipse with perigee above the Earth (a_m in metres)",
-        )
+        k.fail("", f"a_m={a!r}, e={e!r}: need an ellipse with perigee above the Earth (a_m in metres)")
     from nodes.astro.elements import keplerian_to_cartesian
 
     r, v = keplerian_to_cartesian(a, e, *np.radians(angles))
     return np.concatenate([r, v])
 
 
-def _burns(f: _Fields, entries: list, where: str, duration: float) -> tuple[tuple, tuple[str, ...]]:
+def _burns(entry: Fields, duration: float) -> tuple[tuple, tuple[str, ...]]:
     from nodes.astro.maneuvers import FiniteBurn
 
     burns = []
     keys = {"start_s", "duration_s", "thrust_n", "isp_s", "frame", "direction", "kind", "label"}
-    for j, b in enumerate(entries):
-        w = f"{where}.burns[{j}]"
-        if not isinstance(b, dict):
-            f.fail(w, "expected a mapping")
-        f.known(b, keys, w)
-        values = {
-            k: f.number(b, k, required=True, where=w + ".")
-            for k in ("start_s", "duration_s", "thrust_n", "isp_s")
-        }
-        if not 0 <= values["start_s"] <= duration:
-            f.fail(f"{w}.start_s", f"{values['start_s']!r}: outside the run [0, {duration}]")
-        direction = f.vector(b, "direction", w + ".") if "direction" in b else np.array([1.0, 0.0, 0.0])
-        if not np.linalg.norm(direction) > 0:
-            f.fail(f"{w}.direction", f"{b['direction']!r}: a zero vector has no direction")
-        burn = f.call(
-            w,
-            FiniteBurn,
-            direction=direction / np.linalg.norm(direction),
-            frame=b.get("frame", "vnb"),
-            kind=b.get("kind", "formation_maintenance"),
-            **values,
+    for b in entry.each("burns", []):
+        b.known(keys)
+        values = {k: b.number(k) for k in ("start_s", "duration_s", "thrust_n", "isp_s")}
+        start = values["start_s"]
+        b.check("start_s", start, 0 <= start <= duration, f"outside the run [0, {duration}]")
+        direction = np.array(b.get("direction", tuple[float, float, float], (1.0, 0.0, 0.0)))
+        b.check(
+            "direction",
+            b.data.get("direction"),
+            np.linalg.norm(direction) > 0,
+            "a zero vector has no direction",
         )
-        burns.append((burn, str(b.get("label", ""))))
+        burn = b.build(
+            lambda m, v=values, d=direction: FiniteBurn(
+                direction=d / np.linalg.norm(d),
+                frame=m.get("frame", "vnb"),
+                kind=m.get("kind", "formation_maintenance"),
+                **v,
+            )
+        )
+        burns.append((burn, str(b.data.get("label", ""))))
     burns.sort(key=lambda p: p[0].start_s)
     for (b1, _), (b2, _) in itertools.pairwise(burns):
         if b2.start_s < b1.end_s:
-            f.fail(f"{where}.burns", f"burns starting at {b1.start_s} s and {b2.start_s} s overlap")
+            entry.fail("burns", f"burns starting at {b1.start_s} s and {b2.start_s} s overlap")
     labels = tuple(label or f"M{k + 1}" for k, (_, label) in enumerate(burns))
     return tuple(b for b, _ in burns), labels
 
@@ -345,73 +281,3 @@ def _plain(obj: Any) -> Any:
     if isinstance(obj, np.generic):
         return obj.item()
     return obj
-
-
-class _Fields:
-    """Typed access to scenario fields with errors naming the file and the field."""
-
-    def __init__(self, path: Path) -> None:
-        self.path = path
-
-    def fail(self, where: str, problem: str) -> None:
-        raise ScenarioError(f"{self.path}: {where}: {problem}")
-
-    def call(self, where: str, fn, *args, **kwargs):
-        try:
-            return fn(*args, **kwargs)
-        except (ValueError, TypeError) as exc:
-            self.fail(where, str(exc))
-
-    def known(self, mapping: Mapping, allowed: set[str], where: str) -> None:
-        unknown = sorted(set(mapping) - set(allowed))
-        if unknown:
-            self.fail(where or "top level", f"unknown field(s) {unknown}; allowed: {sorted(allowed)}")
-
-    def get(
-        self,
-        mapping: Mapping,
-        key: str,
-        kind: type,
-        required: bool = False,
-        default: Any = None,
-        where: str = "",
-    ):
-        if key not in mapping or mapping[key] is None:
-            if required:
-                self.fail(where + key, "missing (required)")
-            return copy.deepcopy(default)
-        value = mapping[key]
-        if (kind is int and isinstance(value, bool)) or not isinstance(value, kind):
-            self.fail(where + key, f"{value!r}: expected {kind.__name__}")
-        return value
-
-    def number(
-        self,
-        mapping: Mapping,
-        key: str,
-        required: bool = False,
-        default: float | None = None,
-        where: str = "",
-    ):
-        if key not in mapping:
-            if required:
-                self.fail(where + key, "missing (required)")
-            return default
-        value = mapping[key]
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            unit = key.rsplit("_", 1)[-1] if "_" in key else ""
-            hint = (
-                f" (a plain number, in the unit the name gives: '{unit}')" if isinstance(value, str) else ""
-            )
-            self.fail(where + key, f"{value!r}: expected a finite number{hint}")
-        return float(value)
-
-    def vector(self, mapping: Mapping, key: str, where: str) -> np.ndarray:
-        value = mapping.get(key)
-        if not (
-            isinstance(value, list)
-            and len(value) == 3
-            and all(isinstance(x, int | float) and not isinstance(x, bool) for x in value)
-        ):
-            self.fail(where + key, f"{value!r}: expected a list of 3 numbers")
-        return np.array(value, dtype=float)

@@ -8,6 +8,7 @@ import numpy as np
 
 from nodes.astro.constants import G0
 from nodes.astro.frames import rotation_eme2000_to_vnb
+from nodes.config import require
 
 FRAMES = ("inertial", "vnb")
 KINDS = ("formation_maintenance", "apogee_raising")
@@ -32,19 +33,14 @@ class FiniteBurn:
 
     def __post_init__(self) -> None:
         d = np.asarray(self.direction, dtype=float).reshape(-1)
-        if d.shape != (3,) or not np.all(np.isfinite(d)) or abs(np.linalg.norm(d) - 1.0) > 1e-9:
-            raise ValueError(f"FiniteBurn: direction must be a unit 3-vector, got {self.direction!r}")
+        ok = d.shape == (3,) and bool(np.all(np.isfinite(d))) and abs(np.linalg.norm(d) - 1.0) <= 1e-9
+        require(ok, "direction", self.direction, "a unit 3-vector")
         object.__setattr__(self, "direction", d)
-        if self.frame not in FRAMES:
-            raise ValueError(f"FiniteBurn: frame must be one of {FRAMES}, got {self.frame!r}")
-        if self.kind not in KINDS:
-            raise ValueError(f"FiniteBurn: kind must be one of {KINDS}, got {self.kind!r}")
+        require(self.frame in FRAMES, "frame", self.frame, f"one of {FRAMES}")
+        require(self.kind in KINDS, "kind", self.kind, f"one of {KINDS}")
         for name in ("duration_s", "thrust_n", "isp_s"):
-            value = getattr(self, name)
-            if not value > 0.0:
-                raise ValueError(f"FiniteBurn: {name} must be > 0, got {value!r}")
-        if not np.isfinite(self.start_s):
-            raise ValueError(f"FiniteBurn: start_s must be finite, got {self.start_s!r}")
+            require(getattr(self, name) > 0.0, name, getattr(self, name), "> 0")
+        require(bool(np.isfinite(self.start_s)), "start_s", self.start_s, "finite")
 
     @property
     def end_s(self) -> float:

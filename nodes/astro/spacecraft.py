@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from nodes.config import require
+
 
 @dataclass(frozen=True)
 class SpacecraftProperties:
@@ -21,10 +23,6 @@ class SpacecraftProperties:
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "drag_area_m2", "srp_area_m2"):
-            value = getattr(self, name)
-            if not value > 0.0:
-                raise ValueError(f"SpacecraftProperties: {name} must be > 0, got {value!r}")
+            require(getattr(self, name) > 0.0, name, getattr(self, name), "> 0")
         for name in ("cd", "cr"):
-            value = getattr(self, name)
-            if not value >= 0.0:
-                raise ValueError(f"SpacecraftProperties: {name} must be >= 0, got {value!r}")
+            require(getattr(self, name) >= 0.0, name, getattr(self, name), ">= 0")

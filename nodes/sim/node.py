@@ -23,7 +23,7 @@ from typing import Any, Protocol
 from msgs_py.codec import Codec
 from msgs_py.contract import DIAGNOSTICS, PROGRESS, Topic, inputs_of, outputs_of, producer_of, progress_topic
 from msgs_py.records import Progress
-from nodes.errors import UserError
+from nodes.errors import ConfigError, UserError
 from nodes.rosenv import init_rclpy
 from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
@@ -65,17 +65,15 @@ class SimNode:
         self.log = self.node.get_logger()
         self.name = self.node.get_fully_qualified_name()
         self.namespace = self.node.get_namespace().strip("/")
-        self.param = {
-            name: self.node.declare_parameter(name, default).value
-            for name, default in {
-                "scenario": "",
-                "seed": -1,
-                "expect_subscribers": [""],
-                "run_id": "",
-                **self.extra_parameters(),
-            }.items()
+        defaults = {
+            "scenario": "",
+            "seed": -1,
+            "expect_subscribers": [""],
+            "run_id": "",
+            **self.extra_parameters(),
         }
-        self.scenario = self._load_scenario(self.param["scenario"])
+        self.param = {name: self._declare(name, default) for name, default in defaults.items()}
+        self.scenario = self._load_scenario()
         self.seed = self.scenario.seed if self.param["seed"] < 0 else int(self.param["seed"])
         # messages as CDR bytes: publish(bytes), raw subscriptions
         self.codec = Codec(self.scenario.epoch.ros_stamp(), child_frame_id=self.namespace)
@@ -153,12 +151,27 @@ class SimNode:
         package, _, name = type_name.split("/")
         return getattr(importlib.import_module(f"{package}.msg"), name)
 
-    def _load_scenario(self, path: str):
+    def _declare(self, name: str, default: Any) -> Any:
+        """A ROS parameter's value, of its default's type (a ConfigError naming node, parameter, value)."""
+        from rclpy.exceptions import InvalidParameterTypeException
+
+        try:
+            return self.node.declare_parameter(name, default).value
+        except InvalidParameterTypeException as exc:
+            value = exc.args[0].split("' to '", 1)[-1].split("' of type", 1)[0]
+            expected = type(default).__name__ if not isinstance(default, list) else "list of str"
+            raise ConfigError(f"{self.name}: parameter {name}: {value!r}: expected {expected}") from None
+
+    def required(self, name: str, what: str) -> Any:
+        """A parameter without which the node cannot run."""
+        if not self.param[name]:
+            raise ConfigError(f"{self.name}: parameter {name}: missing (required): {what}")
+        return self.param[name]
+
+    def _load_scenario(self):
         from nodes.scenario import load_scenario
 
-        if not path:
-            raise SystemExit(f"{self.name}: parameter 'scenario' (path of the scenario YAML) is required")
-        return load_scenario(path)
+        return load_scenario(self.required("scenario", "the path of the scenario YAML"))
 
     def _subscribe(self, topic: Topic, qos) -> Any:
         full, decode, codec = self._full(topic.name), topic.decode, self.codec
@@ -271,7 +284,9 @@ class ModelNode(SimNode):
     @classmethod
     def of(cls, model_class: type[Model]) -> type[ModelNode]:
         """The node class of a model's role."""
-        return type(f"{model_class.__name__}Node", (cls,), {"role": model_class.role, "model_class": model_class})
+        return type(
+            f"{model_class.__name__}Node", (cls,), {"role": model_class.role, "model_class": model_class}
+        )
 
     def setup(self) -> None:
         self.model = self.model_class(self.scenario, self.namespace, self.seed)
@@ -304,13 +319,10 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
         return 0
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
-    except SystemExit as exc:
-        print(exc, file=sys.stderr)
+    except UserError as exc:
+        print(f"{cls.role}: {exc}", file=sys.stderr)
         return 2
-    except Exception as exc:
-        if isinstance(exc, UserError):
-            print(f"{cls.role}: {exc}", file=sys.stderr)
-            return 2
+    except Exception:
         traceback.print_exc()
         return 1
     finally:

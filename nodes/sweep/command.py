@@ -55,6 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import time
     from dataclasses import replace
 
+    from nodes.config import FieldError
     from nodes.errors import UserError
     from nodes.sweep.cache import Store
     from nodes.sweep.engine import make_engine
@@ -76,7 +77,7 @@ def run(args: argparse.Namespace) -> int:
     if args.seeds is not None:
         try:
             seeds = seed_list(args.seeds, "--seeds")
-        except ValueError as exc:
+        except FieldError as exc:
             raise UserError(str(exc)) from None
     out = args.out or Path("bags") / "sweeps" / sweep.name
     out.mkdir(parents=True, exist_ok=True)

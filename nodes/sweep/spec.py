@@ -22,7 +22,8 @@ spacecraft and component in every case, ``nodes/rng.py``, so case differences ar
 a case may therefore not set ``seed`` itself. A dotted path walks mappings by key and lists by index or,
 for lists of mappings with a ``name``, by name (``spacecraft.mms1.burns.0.thrust_n``); missing mapping
 levels are created; a mapping value merges into a mapping target. Every merged case scenario is
-validated when the file is loaded, so a bad override is reported before anything runs.
+validated when the file is loaded, so a bad override is reported before anything runs. Problems are
+``nodes.errors.ConfigError`` lines ``<file>: <field>: <value>: <problem>`` (``nodes.config``).
 """
 
 from __future__ import annotations
@@ -34,15 +35,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from nodes.errors import UserError
+from nodes.config import FieldError, Fields, load_mapping, parse_yaml
+from nodes.errors import ConfigError
 
 MAX_SEEDS = 100_000
-
-
-class SweepError(UserError):
-    """A bad sweep file: the message names the file, the field and the problem."""
 
 
 @dataclass(frozen=True)
@@ -72,7 +68,7 @@ class Sweep:
 
 
 def seed_list(value: Any, where: str) -> list[int]:
-    """``seeds:`` as written (a count N -> 1..N, or a list of distinct integers >= 0); ValueError
+    """``seeds:`` as written (a count N -> 1..N, or a list of distinct integers >= 0); FieldError
     naming ``where`` otherwise."""
 
     def is_int(v: Any) -> bool:
@@ -80,102 +76,78 @@ def seed_list(value: Any, where: str) -> list[int]:
 
     if is_int(value):
         if not 1 <= value <= MAX_SEEDS:
-            raise ValueError(f"{where}: {value!r}: a count must be 1..{MAX_SEEDS}")
+            raise FieldError(where, value, f"a count must be 1..{MAX_SEEDS}")
         return list(range(1, value + 1))
     if isinstance(value, list) and value and all(is_int(v) and v >= 0 for v in value):
         if len(set(value)) != len(value):
-            raise ValueError(f"{where}: {value!r}: seeds repeat")
+            raise FieldError(where, value, "seeds repeat")
         return list(value)
-    raise ValueError(f"{where}: {value!r}: a count (N: seeds 1..N) or a non-empty list of integers >= 0")
+    raise FieldError(where, value, "a count (N: seeds 1..N) or a non-empty list of integers >= 0")
+
+
+KNOWN = ("name", "base", "seed", "seeds", "spacecraft", "settle_h", "baseline", "cases", "description")
 
 
 def load_sweep(path: str | Path) -> Sweep:
     path = Path(path)
-
-    def fail(where: str, problem: str) -> SweepError:
-        return SweepError(f"{path}: {where}: {problem}")
-
+    spec = load_mapping(path, "sweep fields ('base', 'cases', ...)")
+    spec.known(KNOWN)
+    base_name = spec.get("base", str)
+    base_path = (path.parent / base_name).resolve()
     try:
-        spec = yaml.safe_load(path.read_text())
+        base = parse_yaml(base_path.read_text(), base_path)
     except OSError as exc:
-        raise SweepError(f"{path}: cannot read: {exc.strerror}") from None
-    except yaml.YAMLError as exc:
-        raise SweepError(f"{path}: malformed YAML: {exc}") from None
-    if not isinstance(spec, dict):
-        raise fail("(top level)", "expected a mapping with 'base' and 'cases'")
-    known = ("name", "base", "seed", "seeds", "spacecraft", "settle_h", "baseline", "cases", "description")
-    unknown = set(spec) - set(known)
-    if unknown:
-        raise fail(sorted(unknown)[0], f"unknown field (known: {', '.join(known)})")
-    if not isinstance(spec.get("base"), str):
-        raise fail("base", "required: the base scenario's path, relative to the sweep file")
-    base_path = (path.parent / spec["base"]).resolve()
-    try:
-        base = yaml.safe_load(base_path.read_text())
-    except OSError as exc:
-        raise fail("base", f"{spec['base']!r}: cannot read {base_path}: {exc.strerror}") from None
-    if not isinstance(base, dict):
-        raise fail("base", f"{base_path} is not a scenario mapping")
-    seeds = _seeds(spec, base, fail)
-    settle = spec.get("settle_h", 0.0)
-    if isinstance(settle, bool) or not isinstance(settle, int | float) or not settle >= 0:
-        raise fail("settle_h", f"{settle!r}: must be a number of hours >= 0")
-    cases_spec = spec.get("cases")
-    if not isinstance(cases_spec, list) or not cases_spec:
-        raise fail("cases", "required: a non-empty list of {name, set}")
-    cases = [_case(base, entry, i, fail) for i, entry in enumerate(cases_spec)]
+        spec.fail("base", f"cannot read {base_path}: {exc.strerror}", base_name)
+    spec.check("base", base_name, isinstance(base, dict), f"{base_path} is not a scenario mapping")
+    seeds = _seeds(spec, base)
+    settle = spec.number("settle_h", 0.0)
+    spec.check("settle_h", settle, settle >= 0, "must be a number of hours >= 0")
+    entries = spec.each("cases")
+    spec.check("cases", [], bool(entries), "a non-empty list of {name, set} is required")
+    cases = [_case(base, entry) for entry in entries]
     slugs = [c.slug for c in cases]
     for i, case in enumerate(cases):
         if slugs.index(case.slug) != i:
-            raise fail(
-                f"cases[{i}].name", f"{case.name!r} clashes with another case's directory {case.slug!r}"
-            )
+            entries[i].fail("name", f"clashes with another case's directory {case.slug!r}", case.name)
     names = [c.name for c in cases]
-    baseline = spec.get("baseline", "baseline" if "baseline" in names else names[0])
-    if baseline not in names:
-        raise fail("baseline", f"{baseline!r}: no case of that name (cases: {', '.join(names)})")
-    spacecraft = spec.get("spacecraft")
-    if spacecraft is not None and not isinstance(spacecraft, str):
-        raise fail("spacecraft", f"{spacecraft!r}: a spacecraft name")
-    name = spec.get("name") or path.stem
-    return Sweep(path, str(name), base_path, base, cases, seeds, spacecraft, float(settle), baseline)
+    baseline = spec.get("baseline", str, "baseline" if "baseline" in names else names[0])
+    spec.check("baseline", baseline, baseline in names, f"no case of that name (cases: {', '.join(names)})")
+    spacecraft = spec.get("spacecraft", str, None)
+    name = spec.get("name", str, path.stem) or path.stem
+    return Sweep(path, name, base_path, base, cases, seeds, spacecraft, settle, baseline)
 
 
-def _seeds(spec: dict, base: dict, fail) -> list[int]:
-    if "seed" in spec and "seeds" in spec:
-        raise fail("seed", "give 'seeds' (a count or a list) or 'seed' (one), not both")
-    if "seeds" in spec:
-        try:
-            return seed_list(spec["seeds"], "seeds")
-        except ValueError as exc:
-            raise fail(*str(exc).split(": ", 1)) from None
-    seed = spec.get("seed", base.get("seed", 0))
-    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
-        raise fail("seed", f"{seed!r}: must be an integer >= 0")
-    return [seed]
+def _seeds(spec: Fields, base: dict) -> list[int]:
+    if "seed" in spec.data and "seeds" in spec.data:
+        spec.fail("seed", "give 'seeds' (a count or a list) or 'seed' (one), not both")
+    if "seeds" in spec.data:
+        return spec.call("seeds", seed_list, spec.data["seeds"], "seeds")
+    seed = spec.get("seed", int, base.get("seed", 0))
+    return [spec.check("seed", seed, seed >= 0, "must be an integer >= 0")]
 
 
-def _case(base: dict, entry: Any, i: int, fail) -> Case:
+def _case(base: dict, entry: Fields) -> Case:
     """One case entry, its merged scenario validated."""
     from nodes.scenario import parse_scenario
 
-    if not isinstance(entry, dict) or not isinstance(entry.get("name"), str) or not entry["name"]:
-        raise fail(f"cases[{i}]", "each case needs a non-empty 'name'")
-    where = f"cases[{i}] ({entry['name']})"
-    overrides = entry.get("set") or {}
-    if not isinstance(overrides, dict) or set(entry) - {"name", "set", "description"}:
-        raise fail(where, "a case holds 'name', 'set' (a mapping) and 'description'")
+    entry.known({"name", "set", "description"})
+    name = entry.get("name", str)
+    entry.check("name", name, bool(name), "each case needs a non-empty name")
+    where = Fields(entry.source, entry.data, f"{entry.where} ({name})")
+    overrides = where.get("set", dict, {})
     if "seed" in overrides:
-        raise fail(f"{where}.set.seed", "cases share the sweep's seeds (set 'seeds' at the top level)")
-    case = Case(entry["name"], overrides)
+        where.at("set").fail(
+            "seed", "cases share the sweep's seeds (set 'seeds' at the top level)", overrides["seed"]
+        )
+    case = Case(name, overrides)
     try:
         scenario = case_scenario(base, case)
     except KeyError as exc:
-        raise fail(f"{where}.set", exc.args[0]) from None
+        where.fail("set", exc.args[0])
     try:
         parse_scenario(scenario, Path("(merged case scenario)"))
-    except UserError as exc:
-        raise fail(f"{where}.set", str(exc).removeprefix("(merged case scenario): ")) from None
+    except ConfigError as exc:
+        where.fail("set", str(exc).removeprefix("(merged case scenario): "))
     return case
 
 

@@ -48,7 +48,7 @@ def _spin_model(degree: int, order: int) -> ForceModel:
 
 def _potential(model: ForceModel, t: np.ndarray, r: np.ndarray) -> np.ndarray:
     return np.array(
-        [model._field.potential(model.rotation(float(ti)) @ ri) for ti, ri in zip(t, r, strict=True)]
+        [model.gravity.field.potential(model.rotation(float(ti)) @ ri) for ti, ri in zip(t, r, strict=True)]
     )
 
 
@@ -203,15 +203,15 @@ def test_drag_decay_of_a_circular_equatorial_orbit():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"direction": [1.0, 1.0, 0.0]}, "direction must be a unit 3-vector"),
-        ({"frame": "rtn"}, "frame must be one of"),
-        ({"kind": "deorbit"}, "kind must be one of"),
-        ({"isp_s": 0.0}, "isp_s must be > 0"),
+        ({"direction": [1.0, 1.0, 0.0]}, r"direction: \[1.0, 1.0, 0.0\]: must be a unit 3-vector"),
+        ({"frame": "rtn"}, "frame: 'rtn': must be one of"),
+        ({"kind": "deorbit"}, "kind: 'deorbit': must be one of"),
+        ({"isp_s": 0.0}, "isp_s: 0.0: must be > 0"),
     ],
 )
 def test_bad_burns_and_properties_name_the_field(kwargs, message):
     base = dict(start_s=0.0, duration_s=10.0, thrust_n=1.0, isp_s=200.0)
     with pytest.raises(ValueError, match=message):
         FiniteBurn(**{**base, **kwargs})
-    with pytest.raises(ValueError, match="mass_kg must be > 0"):
+    with pytest.raises(ValueError, match="mass_kg: -1.0: must be > 0"):
         SpacecraftProperties(mass_kg=-1.0)

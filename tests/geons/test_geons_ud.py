@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from nodes.roles.geons.ud import bierman_update, innovation_variance, thornton_update, ud_factor, ud_to_cov
+from nodes.roles.geons.ud import bierman_update, thornton_update, ud_factor, ud_to_cov
 
 
 def _random_spd(rng, n, spread=6.0):
@@ -42,7 +42,8 @@ def test_bierman_matches_joseph(seed):
     h, r = rng.standard_normal(n), 10.0 ** rng.uniform(-3, 3)
     U, d = ud_factor(P)
     s_expected = h @ P @ h + r
-    assert innovation_variance(U, d, h, r) == pytest.approx(s_expected, rel=1e-12)
+    f = U.T @ h  # h P h^T + r from the UD factors
+    assert r + f @ (d * f) == pytest.approx(s_expected, rel=1e-12)
     K, s = bierman_update(U, d, h, r)
     K_ref = P @ h / s_expected
     A = np.eye(n) - np.outer(K_ref, h)

@@ -23,7 +23,10 @@ def test_the_graph_follows_the_contract() -> None:
     graph = {p.name: p for p in build_graph(["mms1", "mms2"], "/tmp/s.yaml", 3, "/tmp/bag")}
     assert len(graph) == 2 * 4 + 2
     nav, geons = graph["/mms2/navigator"], graph["/mms2/geons"]
-    assert nav.module == "nodes.roles.navigator" and nav.subscribes == ["/mms2/truth/odom", "/mms2/truth/clock"]
+    assert nav.module == "nodes.roles.navigator" and nav.subscribes == [
+        "/mms2/truth/odom",
+        "/mms2/truth/clock",
+    ]
     assert nav.watches == ["/mms2/truth_world"]
     assert geons.subscribes == ["/mms2/gnc/accel", "/mms2/gps/pseudoranges"]
     assert geons.watches == ["/mms2/gnc_averager", "/mms2/navigator"]

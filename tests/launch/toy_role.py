@@ -59,7 +59,10 @@ class ToyModel:
 def register() -> None:
     """The edits a new role makes: its row, its role among truth/odom's consumers, its registry entry."""
     odom = contract.TRUTH_ODOM.name
-    rows = [dataclasses.replace(t, consumers=(*t.consumers, "toy")) if t.name == odom else t for t in contract.TOPICS]
+    rows = [
+        dataclasses.replace(t, consumers=(*t.consumers, "toy")) if t.name == odom else t
+        for t in contract.TOPICS
+    ]
     contract.TOPICS = (*rows, TOY_RADIUS)
     SPACECRAFT_ROLES["toy"] = Role("toy_role", "toy_role:ToyModel")
 

@@ -175,7 +175,7 @@ def test_random_messages_match_the_reference_serializer(backend: Backend, typ: s
         ours = layout.encode(leaves)
         backend.assert_same_bytes(ours, theirs, typ, leaves)
         assert same(layout.decode(theirs), leaves)  # we read their bytes
-        assert cdr.canonical(typ, theirs) == ours or backend.name == "rosbags"
+        assert layout.encode(layout.decode(theirs)) == ours or backend.name == "rosbags"  # padding zeroed
         ours = ours[: len(theirs)]  # rosbags rejects the padding of a trailing empty sequence
         assert same(leaves_of(backend.deserialize(ours, typ), typ, []), leaves)  # they read ours
 
@@ -226,7 +226,11 @@ def test_named_functions_match_the_codec(backend: Backend) -> None:
         cases = [
             (codec.odometry(t, r, v, cov6 if k % 2 else None), cdr.encode_odometry, odom_args),
             (codec.clock(t), cdr.encode_clock, (sec, ns)),
-            (codec.thrust(Thrust(t, avg.accel)), cdr.encode_accel_stamped, (sec, ns, FRAME_ID, avg.accel, [0, 0, 0])),
+            (
+                codec.thrust(Thrust(t, avg.accel)),
+                cdr.encode_accel_stamped,
+                (sec, ns, FRAME_ID, avg.accel, [0, 0, 0]),
+            ),
             (
                 codec.gnc_accel(avg),
                 cdr.encode_accel_with_covariance_stamped,

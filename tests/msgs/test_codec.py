@@ -67,7 +67,9 @@ def same(a, b) -> bool:
     if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
         return np.shape(a) == np.shape(b) and np.array_equal(a, b)
     if dataclasses.is_dataclass(a):
-        return type(a) is type(b) and all(same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+        return type(a) is type(b) and all(
+            same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a)
+        )
     if isinstance(a, tuple):
         return type(a) is type(b) and len(a) == len(b) and all(map(same, a, b))
     if isinstance(a, dict):
@@ -123,7 +125,9 @@ def test_codec_matches_rclpy(topic: contract.Topic) -> None:
         assert len(ours) == len(theirs)
         assert np.array_equal(np.frombuffer(ours, np.uint8)[keep], np.frombuffer(theirs, np.uint8)[keep])
         assert same(topic.decode(codec, theirs), _expected(topic, record))
-        assert same(getattr(oracle, topic.decode.__name__)(deserialize_message(ours, cls)), _expected(topic, record))
+        assert same(
+            getattr(oracle, topic.decode.__name__)(deserialize_message(ours, cls)), _expected(topic, record)
+        )
 
 
 def test_stamps_are_gps_seconds_since_1970_and_exact() -> None:

@@ -1,7 +1,7 @@
 """Bad scenario files: one clear line naming the file, the field and the problem; nothing started.
 
-Each case takes the shipped MMS1 scenario, breaks one thing, and expects ``nodes.scenario.ScenarioError``
-with the given text. The command-line cases run ``navloop run`` in a subprocess.
+Each case takes the shipped MMS1 scenario, breaks one thing, and expects ``nodes.errors.ConfigError``
+with the given text (``<file>: <field>: <value>: <problem>``). The command-line cases run ``navloop run`` in a subprocess.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from nodes.scenario import ScenarioError, load_scenario
+from nodes.errors import ConfigError
+from nodes.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 GOOD = ROOT / "scenarios" / "phase2b_30km_mms1.yaml"
@@ -82,13 +83,13 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
     ),
     "spacecraft twice": (
         _extra_spacecraft("mms1"),
-        "spacecraft: names ['mms1', 'mms1']: each spacecraft may appear once",
+        "spacecraft: ['mms1', 'mms1']: each spacecraft may appear once",
     ),
     "five spacecraft": (_extra_spacecraft("mms2", 4), "spacecraft: 5 entries: need 1 to 4"),
     "negative duration": (_set("duration_s", -518400), "duration_s: -518400.0: must be > 0"),
     "negative burn duration": (
         _set("spacecraft.0.burns.0.duration_s", -129.0),
-        "spacecraft[mms1].burns[0]: FiniteBurn: duration_s must be > 0, got -129.0",
+        "spacecraft[mms1].burns[0].duration_s: -129.0: must be > 0",
     ),
     "burn after the end": (
         _set("spacecraft.0.burns.1.start_s", 600000.0),
@@ -98,22 +99,25 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
         _set("spacecraft.0.burns.1.start_s", 206200.0),
         "spacecraft[mms1].burns: burns starting at 206130.0 s and 206200.0 s overlap",
     ),
-    "unknown top-level field": (_set("durations_s", 1.0), "top level: unknown field(s) ['durations_s']"),
+    "unknown top-level field": (
+        _set("durations_s", 1.0),
+        "durations_s: 1.0: unknown field (known: accelerometer, description,",
+    ),
     "unknown receiver field": (
         _set("receiver", {"power_limit": 15.0}),
-        "receiver: navigator: unknown field(s) ['power_limit']",
+        "receiver.power_limit: 15.0: unknown field (known: acquisition_delay_s,",
     ),
     "unknown clock case": (
         _set("uso_clock", {"case": "h2*100"}),
-        "uso_clock: uso_clock.case = 'h2*100': must be one of",
+        "uso_clock.case: 'h2*100': must be one of",
     ),
     "unknown property": (
         _set("spacecraft.0.properties", {"mass": 1140.0}),
-        "spacecraft[mms1].properties: unknown field(s) ['mass']",
+        "spacecraft[mms1].properties.mass: 1140.0: unknown field (known: cd, cr,",
     ),
     "unknown burn frame": (
         _set("spacecraft.0.burns.0.frame", "lvlh"),
-        "spacecraft[mms1].burns[0]: FiniteBurn: frame must be one of ('inertial', 'vnb'), got 'lvlh'",
+        "spacecraft[mms1].burns[0].frame: 'lvlh': must be one of ('inertial', 'vnb')",
     ),
     "two initial states": (
         _set("spacecraft.0.initial.cartesian", {"r_m": [7e6, 0, 0], "v_m_per_s": [0, 7e3, 0]}),
@@ -123,7 +127,10 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
         _set("truth.output_step_s", 3),
         "truth.output_step_s: 3.0: must be one of (1.0, 2.0, 5.0, 10.0)",
     ),
-    "unquoted epoch": (_set("epoch", datetime.datetime(2017, 5, 15)), "epoch: datetime.datetime"),
+    "unquoted epoch": (
+        _set("epoch", datetime.datetime(2017, 5, 15)),
+        "epoch: datetime.datetime(2017, 5, 15, 0, 0): expected text",
+    ),
 }
 
 
@@ -133,7 +140,7 @@ def test_bad_field_gives_one_clear_error(tmp_path: Path, mutate, expected: str) 
     mutate(mapping)
     bad = tmp_path / "bad.yaml"
     bad.write_text(yaml.dump(mapping, sort_keys=False))
-    with pytest.raises(ScenarioError) as err:
+    with pytest.raises(ConfigError) as err:
         load_scenario(bad)
     message = str(err.value)
     assert message.startswith(f"{bad}: {expected.split(': ')[0]}")
@@ -157,13 +164,13 @@ def test_bad_field_gives_one_clear_error(tmp_path: Path, mutate, expected: str) 
 def test_malformed_yaml_gives_one_clear_error(tmp_path: Path, text: str, expected: str) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(text)
-    with pytest.raises(ScenarioError, match="^" + re.escape(f"{bad}: {expected}")):
+    with pytest.raises(ConfigError, match="^" + re.escape(f"{bad}: {expected}")):
         load_scenario(bad)
 
 
 def test_missing_file(tmp_path: Path) -> None:
     with pytest.raises(
-        ScenarioError, match=re.escape(f"{tmp_path / 'nope.yaml'}: cannot read: No such file or directory")
+        ConfigError, match=re.escape(f"{tmp_path / 'nope.yaml'}: cannot read: No such file or directory")
     ):
         load_scenario(tmp_path / "nope.yaml")
 
@@ -204,5 +211,5 @@ def test_navloop_run_rejects_a_bad_file_before_starting_anything(tmp_path: Path,
 def test_a_scenario_wide_section_error_names_the_section_as_written(tmp_path: Path) -> None:
     bad = tmp_path / "bad.yaml"
     bad.write_text(GOOD.read_text().replace("case: baseline  # seed Table 5", "case: h2*100  # seed Table 5"))
-    with pytest.raises(ScenarioError, match=re.escape(f"{bad}: uso_clock: ")):
+    with pytest.raises(ConfigError, match=re.escape(f"{bad}: uso_clock.case: ")):
         load_scenario(bad)

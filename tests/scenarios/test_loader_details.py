@@ -6,7 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from nodes.scenario import ScenarioError, load_scenario
+from nodes.errors import ConfigError
+from nodes.scenario import load_scenario
 
 BASE = """name: t
 epoch: "2017-05-15T00:00:00"
@@ -53,5 +54,5 @@ def test_exponent_without_sign_or_dot_is_a_number(tmp_path: Path) -> None:
     ids=["duplicate key", "third_bodies not a list", "text area", "zero direction"],
 )
 def test_clear_errors(tmp_path: Path, extra: str, burns: str, message: str) -> None:
-    with pytest.raises(ScenarioError, match=message.replace("[", r"\[").replace("]", r"\]")):
+    with pytest.raises(ConfigError, match=message.replace("[", r"\[").replace("]", r"\]")):
         load_scenario(_write(tmp_path, extra=extra, burns=burns))

@@ -28,26 +28,30 @@ def test_table_cases_and_overrides() -> None:
 @pytest.mark.parametrize(
     ("build", "mapping", "message"),
     [
-        (UsoClockParams.from_mapping, {"h0": "big"}, "uso_clock.h0: expected a number, got 'big'"),
-        (UsoClockParams.from_mapping, {"h0": -1.0}, "uso_clock.h0 = -1.0: must be >= 0"),
-        (UsoClockParams.from_mapping, {"case": "worse"}, "uso_clock.case = 'worse'"),
+        (UsoClockParams.from_mapping, {"h0": "big"}, "h0: 'big': expected a finite number"),
+        (UsoClockParams.from_mapping, {"h0": -1.0}, "h0: -1.0: must be >= 0"),
+        (UsoClockParams.from_mapping, {"case": "worse"}, "case: 'worse': must be one of"),
         (
             AccelerometerParams.from_mapping,
             {"scale_factor": 1},
-            "accelerometer: unknown field(s) ['scale_factor']",
+            "scale_factor: 1: unknown field (known: direction_bias_ar_deg,",
         ),
         (
             ReceiverConfig.from_mapping,
             {"p_acquire_weak": 1.5},
-            "navigator.p_acquire_weak = 1.5: must be in [0, 1]",
+            "p_acquire_weak: 1.5: must be in [0, 1]",
         ),
         (
             ReceiverConfig.from_mapping,
             {"spin_axis": [1, 0]},
-            "navigator.spin_axis = [1, 0]: must be 3 finite numbers",
+            "spin_axis: [1, 0]: expected a list of 3 numbers",
         ),
-        (ReceiverConfig.from_mapping, {"noise": "yes"}, "navigator.noise: expected true/false, got 'yes'"),
-        (gps_options, {"amplitude": 2}, "gps: unknown field(s) ['amplitude']"),
+        (ReceiverConfig.from_mapping, {"noise": "yes"}, "noise: 'yes': expected true or false"),
+        (
+            gps_options,
+            {"amplitude": 2},
+            "amplitude: 2: unknown field (known: amplitude_m, blocks, error_period_s)",
+        ),
     ],
 )
 def test_bad_values_name_field_and_value(build, mapping, message: str) -> None:

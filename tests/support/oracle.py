@@ -130,7 +130,9 @@ class ObjectCodec:
         return self.types("geometry_msgs/msg/Vector3", x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
     def _accel(self, a) -> Any:
-        return self.types("geometry_msgs/msg/Accel", linear=self._vector3(a), angular=self._vector3(np.zeros(3)))
+        return self.types(
+            "geometry_msgs/msg/Accel", linear=self._vector3(a), angular=self._vector3(np.zeros(3))
+        )
 
     @staticmethod
     def _xyz(v: Any) -> np.ndarray:
@@ -163,7 +165,11 @@ class ObjectCodec:
         )
 
     def from_odometry(self, msg: Any) -> OrbitState:
-        return OrbitState(self.time_of(msg.header.stamp), self._xyz(msg.pose.pose.position), self._xyz(msg.twist.twist.linear))
+        return OrbitState(
+            self.time_of(msg.header.stamp),
+            self._xyz(msg.pose.pose.position),
+            self._xyz(msg.twist.twist.linear),
+        )
 
     def truth_odom(self, rec: OrbitState) -> Any:
         return self.odometry(rec.t, rec.r, rec.v)
@@ -178,7 +184,9 @@ class ObjectCodec:
         return TruthClock(self.time_of(msg.header.stamp), np.array(unpack(msg, CLOCK_DTYPE)[0].tolist()))
 
     def thrust(self, rec: Thrust) -> Any:
-        return self.types("geometry_msgs/msg/AccelStamped", header=self.header(rec.t), accel=self._accel(rec.accel))
+        return self.types(
+            "geometry_msgs/msg/AccelStamped", header=self.header(rec.t), accel=self._accel(rec.accel)
+        )
 
     def from_thrust(self, msg: Any) -> Thrust:
         return Thrust(self.time_of(msg.header.stamp), self._xyz(msg.accel.linear))
@@ -192,8 +200,12 @@ class ObjectCodec:
     def gnc_accel(self, avg: AveragedAcceleration) -> Any:
         cov = np.zeros((6, 6))
         cov[:3, :3] = avg.covariance
-        body = self.types("geometry_msgs/msg/AccelWithCovariance", accel=self._accel(avg.accel), covariance=cov.ravel())
-        return self.types("geometry_msgs/msg/AccelWithCovarianceStamped", header=self.header(avg.t_mark), accel=body)
+        body = self.types(
+            "geometry_msgs/msg/AccelWithCovariance", accel=self._accel(avg.accel), covariance=cov.ravel()
+        )
+        return self.types(
+            "geometry_msgs/msg/AccelWithCovarianceStamped", header=self.header(avg.t_mark), accel=body
+        )
 
     def from_gnc_accel(self, msg: Any) -> AveragedAcceleration:
         cov = np.asarray(msg.accel.covariance, float).reshape(6, 6)[:3, :3].copy()
@@ -244,7 +256,9 @@ class ObjectCodec:
         return Diagnostic(self.time_of(msg.header.stamp), s.name, level, s.message, values)
 
     def progress(self, rec: Progress) -> Any:
-        return self.diagnostics(Diagnostic(rec.t, rec.node, 0, rec.run, {**rec.published, "_done": int(rec.done)}))
+        return self.diagnostics(
+            Diagnostic(rec.t, rec.node, 0, rec.run, {**rec.published, "_done": int(rec.done)})
+        )
 
     def from_progress(self, msg: Any) -> Progress:
         d = self.from_diagnostics(msg)

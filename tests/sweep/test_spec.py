@@ -7,7 +7,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-from nodes.sweep.spec import Case, SweepError, case_scenario, load_sweep, seed_list, set_path
+from nodes.config import FieldError
+from nodes.errors import ConfigError
+from nodes.sweep.spec import Case, case_scenario, load_sweep, seed_list, set_path
 
 SHORT = Path(__file__).parents[1] / "emulator" / "short_mms1.yaml"
 
@@ -46,16 +48,16 @@ def _valid_base(path: Path, **fields) -> None:
 def test_bad_sweep_files_name_the_field(tmp_path) -> None:
     _valid_base(tmp_path / "base.yaml")
     cases = [
-        ({"cases": [{"name": "a"}]}, "base: required"),
+        ({"cases": [{"name": "a"}]}, "base: missing"),
         ({"base": "nope.yaml", "cases": [{"name": "a"}]}, "base: 'nope.yaml': cannot read"),
-        ({"base": "base.yaml"}, "cases: required"),
+        ({"base": "base.yaml"}, "cases: missing"),
         (
             {"base": "base.yaml", "cases": [{"name": "a", "set": {"spacecraft.mms7.x": 1}}]},
             r"cases\[0\] \(a\).set",
         ),
         ({"base": "base.yaml", "cases": [{"name": "a*1"}, {"name": "a/1"}]}, "clashes"),
         ({"base": "base.yaml", "seed": -1, "cases": [{"name": "a"}]}, "seed"),
-        ({"base": "base.yaml", "case": [], "cases": [{"name": "a"}]}, "case: unknown field"),
+        ({"base": "base.yaml", "case": [], "cases": [{"name": "a"}]}, r"case: \[\]: unknown field"),
         ({"base": "base.yaml", "seeds": 0, "cases": [{"name": "a"}]}, r"seeds: 0: a count must be"),
         ({"base": "base.yaml", "seeds": [1, 1], "cases": [{"name": "a"}]}, r"seeds: \[1, 1\]: seeds repeat"),
         ({"base": "base.yaml", "seeds": [1, -2], "cases": [{"name": "a"}]}, "seeds: .*integers >= 0"),
@@ -64,13 +66,13 @@ def test_bad_sweep_files_name_the_field(tmp_path) -> None:
         ({"base": "base.yaml", "baseline": "b", "cases": [{"name": "a"}]}, "baseline: 'b': no case"),
         (
             {"base": "base.yaml", "cases": [{"name": "a", "set": {"seed": 3}}]},
-            r"cases\[0\] \(a\).set.seed: cases share the sweep's seeds",
+            r"cases\[0\] \(a\).set.seed: 3: cases share the sweep's seeds",
         ),
     ]
     for spec, message in cases:
         path = tmp_path / "sweep.yaml"
         path.write_text(yaml.safe_dump(spec))
-        with pytest.raises(SweepError, match=message):
+        with pytest.raises(ConfigError, match=message):
             load_sweep(path)
 
 
@@ -90,7 +92,7 @@ def test_seeds_and_baseline(tmp_path) -> None:
     cases = [{"name": "first"}, {"name": "second"}]
     assert load().baseline == "first" and load(baseline="second").baseline == "second"
     assert seed_list(2, "--seeds") == [1, 2]
-    with pytest.raises(ValueError, match="--seeds: -1"):
+    with pytest.raises(FieldError, match="--seeds: -1"):
         seed_list(-1, "--seeds")
 
 
@@ -99,5 +101,5 @@ def test_a_bad_override_is_reported_when_the_sweep_loads(tmp_path) -> None:
     _valid_base(tmp_path / "base.yaml")
     spec = {"base": "base.yaml", "cases": [{"name": "ok"}, {"name": "bad", "set": {"duration_s": -5}}]}
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(spec))
-    with pytest.raises(SweepError, match=r"s.yaml: cases\[1\] \(bad\).set: duration_s: -5"):
+    with pytest.raises(ConfigError, match=r"s.yaml: cases\[1\] \(bad\).set: duration_s: -5"):
         load_sweep(tmp_path / "s.yaml")

@@ -50,7 +50,9 @@ def _in_private_netns() -> None:
 
 def _navloop(*args: str) -> float:
     t0 = time.monotonic()
-    subprocess.run([sys.executable, "-m", "nodes.cli", *args], check=True, cwd=ROOT, stdout=subprocess.DEVNULL)
+    subprocess.run(
+        [sys.executable, "-m", "nodes.cli", *args], check=True, cwd=ROOT, stdout=subprocess.DEVNULL
+    )
     return time.monotonic() - t0
 
 
@@ -139,7 +141,9 @@ def record(out_dir: Path, only: list[str]) -> None:
             shutil.rmtree(bag)
         seconds[f"run {name}"] = _navloop("run", str(path), "--out", str(bag), "--quiet")
         d = bag_digest(bag)
-        seconds[f"analyze {name}"] = _navloop("analyze", str(bag), "--no-plots", "--out", str(bag / "analysis"))
+        seconds[f"analyze {name}"] = _navloop(
+            "analyze", str(bag), "--no-plots", "--out", str(bag / "analysis")
+        )
         d["report.json"] = _json_without(bag / "analysis" / "report.json", "bag")
         t0 = time.monotonic()
         d.update(batch_digest(path))

@@ -73,7 +73,14 @@ class GeonsModel:
             if out.kind == "measurement":
                 records.append((GEONS_RESIDUALS.name, Residuals(out.t, out.residuals)))
                 if out.n_edited or out.n_rejected:
-                    values = {"sets": f.n_sets, "used": f.n_used, "edited": f.n_edited, "rejected": f.n_rejected}
-                    diagnostic = Diagnostic(out.t, self.name, 1 if out.n_edited else 0, "measurements edited", values)
+                    values = {
+                        "sets": f.n_sets,
+                        "used": f.n_used,
+                        "edited": f.n_edited,
+                        "rejected": f.n_rejected,
+                    }
+                    diagnostic = Diagnostic(
+                        out.t, self.name, 1 if out.n_edited else 0, "measurements edited", values
+                    )
                     records.append((DIAGNOSTICS.name, diagnostic))
         return records

@@ -42,12 +42,6 @@ def ud_to_cov(U: np.ndarray, d: np.ndarray) -> np.ndarray:
     return (U * d) @ U.T
 
 
-def innovation_variance(U: np.ndarray, d: np.ndarray, h: np.ndarray, r: float) -> float:
-    """h·P·hᵀ + r from the UD factors."""
-    f = U.T @ h
-    return float(r + f @ (d * f))
-
-
 def bierman_update(
     U: np.ndarray, d: np.ndarray, h: np.ndarray, r: float, f: np.ndarray | None = None
 ) -> tuple[np.ndarray, float]:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from msgs_py.records import AveragedAcceleration
-from nodes.config import params_from_mapping, require
+from nodes.config import require, with_case
 
 G_SEED = 9.81  # m/s^2 per g, the value the seed's eqs. 11 and 14 use
 KINDS = ("formation_maintenance", "apogee_raising")
@@ -74,12 +74,7 @@ class AccelerometerParams:
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None) -> AccelerometerParams:
         """From a scenario section; ``case: <Table 7 case>`` selects the row, other fields override it."""
-        mapping = dict(mapping or {})
-        case = mapping.pop("case", "baseline")
-        if case not in TABLE7_CASES:
-            raise ValueError(f"accelerometer.case = {case!r}: must be one of {sorted(TABLE7_CASES)}")
-        row = dict(zip(_TABLE7_FIELDS, TABLE7_CASES[case], strict=True))
-        return params_from_mapping(cls, row | mapping, "accelerometer")
+        return with_case(cls, mapping, "accelerometer", TABLE7_CASES, _TABLE7_FIELDS)
 
     @classmethod
     def zero(cls) -> AccelerometerParams:

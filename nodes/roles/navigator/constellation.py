@@ -21,11 +21,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from nodes.astro.constants import MU_EARTH, OMEGA_EARTH, R_EARTH
-from nodes.config import require
+from nodes.config import parameters, require
 
 # JGM-2 zonal J2 = -sqrt(5) * C20 (normalised C20 = -4.84165e-4), GMAT's JGM2.cof header field.
 J2_EARTH = 1.0826269e-3
@@ -54,23 +55,18 @@ SLOT_TABLE = tuple(
 BLOCK_POWER_DBW = {"IIA": 13.4, "IIR": 13.5, "IIR-M": 12.8}
 
 
+@dataclass(frozen=True)
+class GpsOptions:
+    """The scenario's ``gps`` section: ``GpsConstellation`` keyword arguments (None: its default)."""
+
+    amplitude_m: float | None = None
+    error_period_s: float | None = None
+    blocks: dict | None = None  # PRN -> block type
+
+
 def gps_options(mapping: Mapping[str, object] | None) -> dict[str, object]:
-    """Validated ``GpsConstellation`` keyword arguments from a scenario's ``gps`` section
-    (``amplitude_m``, ``error_period_s``, ``blocks: {prn: block}``); bad fields raise ``ValueError``."""
-    options = dict(mapping or {})
-    unknown = sorted(set(options) - {"amplitude_m", "error_period_s", "blocks"})
-    if unknown:
-        raise ValueError(
-            f"gps: unknown field(s) {unknown}; known: ['amplitude_m', 'blocks', 'error_period_s']"
-        )
-    for name in ("amplitude_m", "error_period_s"):
-        value = options.get(name)
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int | float)):
-            raise ValueError(f"gps.{name}: expected a number, got {value!r}")
-    blocks = options.get("blocks")
-    if blocks is not None and not isinstance(blocks, Mapping):
-        raise ValueError(f"gps.blocks: expected a mapping PRN -> block type, got {blocks!r}")
-    return options
+    """Validated ``GpsConstellation`` keyword arguments from a scenario's ``gps`` section."""
+    return {k: v for k, v in asdict(parameters(GpsOptions, mapping, "gps")).items() if v is not None}
 
 
 class GpsConstellation:

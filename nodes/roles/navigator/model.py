@@ -55,7 +55,9 @@ class NavigatorModel:
                 self.clock[t] = record.clock
         through = min(through, self.end)
         marks = []
-        while self.next_mark <= through + 1e-9 and self.next_mark in self.orbit and self.next_mark in self.clock:
+        while (
+            self.next_mark <= through + 1e-9 and self.next_mark in self.orbit and self.next_mark in self.clock
+        ):
             marks.append(self.next_mark)
             self.next_mark += MEASUREMENT_INTERVAL_S
         self.watermark = through

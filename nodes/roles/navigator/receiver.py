@@ -37,7 +37,7 @@ import numpy as np
 
 from msgs_py.records import PSEUDORANGE_DTYPE, PseudorangeSet
 from nodes.astro.constants import C_LIGHT, MU_EARTH, R_EARTH, RE
-from nodes.config import params_from_mapping, require
+from nodes.config import parameters, require
 from nodes.roles.navigator.antenna import gps_transmit_gain_dbi, toroidal_receive_gain_dbi
 from nodes.roles.navigator.constellation import GpsConstellation
 from nodes.roles.navigator.ionosphere import TYPICAL_ALPHA, TYPICAL_BETA, ray_delay_m
@@ -104,7 +104,7 @@ class ReceiverConfig:
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None) -> ReceiverConfig:
-        return params_from_mapping(cls, mapping, "navigator")
+        return parameters(cls, mapping, "navigator")
 
 
 @dataclass(frozen=True)

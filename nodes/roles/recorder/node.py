@@ -34,8 +34,7 @@ class RecorderNode(SimNode):
         return {"bag": "", "topics": [""], "nodes": [""]}
 
     def setup(self) -> None:
-        if not self.param["bag"]:
-            raise SystemExit(f"{self.name}: parameter 'bag' (output bag directory) is required")
+        self.required("bag", "the output bag directory")
         custom = {EPOCH_KEY: self.scenario.epoch.to_iso("GPS"), SCENARIO_KEY: self.scenario.to_yaml()}
         self.bag = BagWriter(Path(self.param["bag"]), custom)
         qos = reliable_keep_all()

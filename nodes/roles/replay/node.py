@@ -17,6 +17,7 @@ from typing import Any
 from msgs_py.contract import PROGRESS, producer_of, progress_topic
 from msgs_py.records import Progress
 from nodes.bag.reader import raw_messages, topic_types
+from nodes.errors import ConfigError
 from nodes.sim.node import SimNode, run_node
 from nodes.sim.qos import reliable_keep_all
 
@@ -34,7 +35,9 @@ class ReplayNode(SimNode):
         chosen = [t for t in self.param["topics"] if t] or sorted(types)
         unknown = [t for t in chosen if t not in types]
         if unknown:
-            raise SystemExit(f"{self.name}: topic(s) {unknown} are not in {bag}; it has {sorted(types)}")
+            raise ConfigError(
+                f"{self.name}: parameter topics: {unknown}: not in {bag}; it has {sorted(types)}"
+            )
         qos = reliable_keep_all()
         for topic in chosen:
             self.publishers[topic] = self.node.create_publisher(self._type(types[topic]), topic, qos)

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from nodes.config import params_from_mapping, require
+from nodes.config import require, with_case
 
 
 def clock_transition_matrix(dt: float) -> np.ndarray:
@@ -92,12 +92,7 @@ class UsoClockParams:
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None) -> UsoClockParams:
         """From a scenario section; ``case: <Table 5 case>`` selects the row, other fields override it."""
-        mapping = dict(mapping or {})
-        case = mapping.pop("case", "baseline")
-        if case not in TABLE5_CASES:
-            raise ValueError(f"uso_clock.case = {case!r}: must be one of {sorted(TABLE5_CASES)}")
-        row = dict(zip(("h0", "h_minus2", "q3", "b1", "b3"), TABLE5_CASES[case], strict=True))
-        return params_from_mapping(cls, row | mapping, "uso_clock")
+        return with_case(cls, mapping, "uso_clock", TABLE5_CASES, ("h0", "h_minus2", "q3", "b1", "b3"))
 
     @property
     def q(self) -> tuple[float, float, float]:
