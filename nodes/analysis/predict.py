@@ -2,8 +2,9 @@
 
 Several spacecraft are propagated together with one vectorised RK4 of the onboard force model
 (``nodes.astro.forces.ForceModel``; the configuration and spacecraft properties the filter uses, from the
-bag's scenario as ``nodes.scenario`` resolves it). This is ``OnboardDynamics``' integrator without its state transition matrix, which the
-prediction does not need and which would cost a Jacobian per stage and spacecraft.
+bag's scenario as ``nodes.scenario`` resolves it): ``nodes.astro.propagators.rk4_step``, the onboard
+integrator, without the state transition matrix, which the prediction does not need and which would cost
+a Jacobian per stage and spacecraft.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any
 import numpy as np
 
 from nodes.astro.forces import ForceModel, ForceModelConfig, area_to_mass, onboard_default
+from nodes.astro.propagators import rk4_step
 from nodes.astro.spacecraft import SpacecraftProperties
 from nodes.astro.time import Epoch
 
@@ -65,10 +67,5 @@ class OnboardPredictor:
         out = np.empty((n + 1, *np.shape(x0)))
         out[0] = x = np.asarray(x0, float)
         for k in range(n):
-            t, h = times[k], times[k + 1] - times[k]
-            k1 = self._f(t, x)
-            k2 = self._f(t + h / 2, x + h / 2 * k1)
-            k3 = self._f(t + h / 2, x + h / 2 * k2)
-            k4 = self._f(t + h, x + h * k3)
-            out[k + 1] = x = x + h / 6 * (k1 + 2 * (k2 + k3) + k4)
+            out[k + 1] = x = rk4_step(self._f, times[k], x, times[k + 1] - times[k])
         return times, out

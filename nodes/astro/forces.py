@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 
 from nodes.astro import atmosphere, srp
 from nodes.astro.constants import EARTH_SHADOW_RADIUS, GM_MOON, GM_SUN, MU_EARTH, OMEGA_EARTH
 from nodes.astro.ephemeris import SOURCES, SunMoonTable, third_body_terms
+from nodes.config import require
 
 if TYPE_CHECKING:
     from nodes.astro.spacecraft import SpacecraftProperties
@@ -51,27 +52,21 @@ class ForceModelConfig:
     shadow: bool = True
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.gravity_degree, int) and 0 <= self.gravity_degree <= SHIPPED_DEGREE):
-            raise ValueError(
-                f"ForceModelConfig: gravity_degree must be an integer 0..{SHIPPED_DEGREE} (the shipped JGM-2 "
-                f"field), got {self.gravity_degree!r}"
-            )
-        if not (isinstance(self.gravity_order, int) and 0 <= self.gravity_order <= self.gravity_degree):
-            raise ValueError(
-                f"ForceModelConfig: gravity_order must be an integer 0..gravity_degree, got {self.gravity_order!r}"
-            )
+        degree, order = self.gravity_degree, self.gravity_order
+        ok = isinstance(degree, int) and 0 <= degree <= SHIPPED_DEGREE
+        require(ok, "gravity_degree", degree, f"an integer 0..{SHIPPED_DEGREE} (the shipped JGM-2 field)")
+        require(
+            isinstance(order, int) and 0 <= order <= degree,
+            "gravity_order",
+            order,
+            "an integer 0..gravity_degree",
+        )
         object.__setattr__(self, "third_bodies", tuple(self.third_bodies))
         for body in self.third_bodies:
-            if body not in THIRD_BODIES:
-                raise ValueError(
-                    f"ForceModelConfig: third_bodies entries must be in {THIRD_BODIES}, got {body!r}"
-                )
-        if self.ephemeris not in SOURCES:
-            raise ValueError(f"ForceModelConfig: ephemeris must be one of {SOURCES}, got {self.ephemeris!r}")
-        if self.drag is not None and self.drag not in atmosphere.DRAG_MODELS:
-            raise ValueError(
-                f"ForceModelConfig: drag must be None or one of {atmosphere.DRAG_MODELS}, got {self.drag!r}"
-            )
+            require(body in THIRD_BODIES, "third_bodies", body, f"in {THIRD_BODIES}")
+        require(self.ephemeris in SOURCES, "ephemeris", self.ephemeris, f"one of {SOURCES}")
+        ok = self.drag is None or self.drag in atmosphere.DRAG_MODELS
+        require(ok, "drag", self.drag, f"null or one of {atmosphere.DRAG_MODELS}")
 
     def with_(self, **changes) -> ForceModelConfig:
         """A copy with some fields changed."""
@@ -104,58 +99,49 @@ class _Chunks:
         return self._obj
 
 
-class ForceModel:
-    """Total acceleration on spacecraft at (t, r, v) for one configuration and scenario epoch."""
+class _Time(NamedTuple):
+    """What every term needs at one model time (kept for the last t: RK4's two midpoint stages share it,
+    and a step's first stage the previous step's last): the EME2000 -> Earth-fixed rotation, the Sun then
+    Moon positions (6,) m, and as floats the Sun's position, its unit vector and the third bodies
+    [(gm, dx, dy, dz, |d|^2), ...]."""
 
-    def __init__(
-        self, config: ForceModelConfig, epoch: Epoch, chunk_s: float = 4 * 86400.0, earth_rotation=None
-    ):
-        """``earth_rotation``: optional object whose ``matrix(t)`` replaces the IAU 2006/2000A
-        EME2000 -> ITRF rotation (e.g. a uniform spin, for conservation tests)."""
-        from nodes.astro.frames import EarthRotation
+    R: np.ndarray
+    sun_moon: np.ndarray | None
+    sun: tuple[float, float, float] | None
+    sun_unit: tuple[float, float, float] | None
+    bodies: list[tuple[float, float, float, float, float]]
 
-        self.config, self.epoch = config, epoch
-        self._field = None
-        if config.gravity_degree >= 2:
+
+class _Sum:
+    """The running sum of one spacecraft's acceleration (floats) and partials, which each term adds to
+    in the force model's order (so the total is the same floats whatever the grouping of terms)."""
+
+    __slots__ = ("Dv", "G", "ax", "ay", "az")
+
+    def __init__(self, ax: float, ay: float, az: float, G: np.ndarray | None) -> None:
+        self.ax, self.ay, self.az, self.G, self.Dv = ax, ay, az, G, None
+
+
+class EarthGravity:
+    """The Earth's gravity, central term included: the JGM-2 field to (degree, order), evaluated
+    Earth-fixed and rotated back (a = R^T a_ef, G = R^T G_ef R), or a point mass below degree 2."""
+
+    def __init__(self, degree: int, order: int) -> None:
+        self.field = None
+        if degree >= 2:
             from nodes.astro.gravity import GravityField
 
-            self._field = GravityField(config.gravity_degree, config.gravity_order)
-        build = (
-            (lambda lo, hi: earth_rotation)
-            if earth_rotation
-            else (lambda lo, hi: EarthRotation(epoch, (lo, hi)))
-        )
-        self._rotation = _Chunks(build, chunk_s)
-        needs_sun = config.srp or config.drag == "harris_priester" or "sun" in config.third_bodies
-        needs_ephem = needs_sun or "moon" in config.third_bodies
-        self._ephem = (
-            _Chunks(lambda lo, hi: SunMoonTable(epoch, lo, hi, config.ephemeris), chunk_s)
-            if needs_ephem
-            else None
-        )
-        self._last_t, self._last = None, None
-        self._bodies = config.third_bodies
-        self._body_index = [THIRD_BODIES.index(b) for b in self._bodies]
-        self._body_gm = np.array([_GM[b] for b in self._bodies])
-        self._body_slots = [(_GM[b], 3 * i) for b, i in zip(self._bodies, self._body_index, strict=True)]
+            self.field = GravityField(degree, order)
 
-    # -- pieces ---------------------------------------------------------------------------------
-    def sun_moon(self, t: float) -> np.ndarray:
-        """(6,) geocentric Sun then Moon position at model time t, EME2000, m (from this model's ephemeris)."""
-        return self._ephem.get(t).at(t)
-
-    def rotation(self, t: float) -> np.ndarray:
-        """EME2000 -> Earth-fixed rotation matrix at model time t."""
-        return self._rotation.get(t).matrix(t)
-
-    def _gravity(self, R: np.ndarray, r: np.ndarray, gradient: bool):
-        """Earth gravity (central term included) and optionally its gradient, EME2000."""
-        if self._field is not None:  # evaluated Earth-fixed, rotated back: a = R^T a_ef, G = R^T G_ef R
+    def terms(self, tt: _Time, r: np.ndarray, gradient: bool) -> tuple[np.ndarray, np.ndarray | None]:
+        """Acceleration (N, 3) at EME2000 positions r (N, 3) and, with ``gradient``, da/dr (N, 3, 3)."""
+        R = tt.R
+        if self.field is not None:
             r_ef = r @ R.T
             if gradient:
-                a_ef, G_ef = self._field.accel_and_gradient(r_ef)
+                a_ef, G_ef = self.field.accel_and_gradient(r_ef)
                 return a_ef @ R, R.T @ G_ef @ R
-            return self._field.accel(r_ef) @ R, None
+            return self.field.accel(r_ef) @ R, None
         rn2 = (r * r) @ _ONES3
         mu_r3 = MU_EARTH / (rn2 * np.sqrt(rn2))
         G = None
@@ -164,116 +150,36 @@ class ForceModel:
             G = (3.0 * mu_r3 / rn2)[..., None, None] * outer - mu_r3[..., None, None] * _EYE3
         return -mu_r3[..., None] * r, G
 
-    def _density(self, R, r, sm):
-        """Atmospheric density (N,), kg/m^3, at EME2000 positions r (N, 3)."""
-        h = atmosphere.altitude_m(r @ R.T)
-        if self.config.drag == "exponential":
-            return atmosphere.exponential_density(h)
-        sun = sm[:3] / math.sqrt(sm[:3] @ sm[:3])
-        r_unit = r / np.sqrt((r * r).sum(axis=-1))[..., None]
-        return atmosphere.harris_priester_density(h, r_unit, sun)
-
-    # -- public ---------------------------------------------------------------------------------
-    def accel(self, t: float, r: np.ndarray, v: np.ndarray, cd_am, cr_am) -> np.ndarray:
-        """Acceleration (N, 3), EME2000 m/s^2, excluding thrust.
-
-        ``cd_am`` = C_D A_drag / m and ``cr_am`` = C_R A_srp / m, m^2/kg, scalars or (N,) arrays.
-        """
-        return self._accel(t, r, v, cd_am, cr_am, False)[0]
-
-    def accel_and_jacobian(self, t: float, r: np.ndarray, v: np.ndarray, cd_am, cr_am):
-        """Acceleration (N, 3) and its partials da/dr, da/dv (N, 3, 3).
-
-        da/dr: gravity gradient (central + harmonics) + third-body gradients + the drag position partial
-        (density gradient along the local vertical by a 10-m difference of the model, plus the
-        co-rotation term). da/dv: the drag velocity partial (exact). SRP partials are left out: they
-        are ~|a_srp| / |r - r_sun| ~ 1e-19 s^-2, ten orders below the gravity gradient at 25 Re.
-        """
-        return self._accel(t, r, v, cd_am, cr_am, True)
-
-    def _time_terms(self, t: float):
-        """At t: (R (3, 3), Sun+Moon (6,), then as floats the Sun position (sx, sy, sz), its unit
-        vector (ux, uy, uz) and the third bodies [(gm, dx, dy, dz, |d|^2), ...]); kept for the last t
-        (RK4's two midpoint stages share it, and a step's first stage the previous step's last)."""
-        if t != self._last_t:
-            R = self.rotation(t)
-            if self._ephem is None:
-                self._last = (R, None, None, None, [])
-            else:
-                sm = self.sun_moon(t)
-                xyz = sm.tolist()
-                sx, sy, sz = sun = xyz[:3]
-                inv = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
-                bodies = []
-                for gm, j in self._body_slots:
-                    dx, dy, dz = xyz[j : j + 3]
-                    bodies.append((gm, dx, dy, dz, dx * dx + dy * dy + dz * dz))
-                self._last = (R, sm, sun, (sx * inv, sy * inv, sz * inv), bodies)
-            self._last_t = t
-        return self._last
-
-    def _accel(self, t, r, v, cd_am, cr_am, jac):
-        if r.shape == (1, 3) and np.size(cd_am) == 1 and np.size(cr_am) == 1:
-            a, G, Dv = self.accel_and_jacobian_one(t, r[0], v[0], _as_float(cd_am), _as_float(cr_am), jac)
-            if not jac:
-                return a[None], None, None
-            return a[None], G[None], np.zeros((1, 3, 3)) if Dv is None else Dv[None]
-        cfg = self.config
-        R, sm, _, s_hat, _ = self._time_terms(t)
-        d = None if sm is None else sm.reshape(2, 3)[self._body_index]
-        a, G = self._gravity(R, r, jac)
-        if self._bodies:
-            a3, G3 = third_body_terms(r, d, self._body_gm, jac)
-            a = a + a3
+    def one(self, tt: _Time, r: np.ndarray, x: float, y: float, z: float, rn2: float, jac: bool) -> _Sum:
+        """One spacecraft at r (3,) = (x, y, z): the sum the other terms add to."""
+        R = tt.R
+        if self.field is not None:
             if jac:
-                G = G + G3
-        Dv = None
-        rn2 = (r * r) @ _ONES3
-        if cfg.drag is not None and rn2.min() < _DRAG_CEILING_RADIUS2:
-            a_drag, Dr, Dv = self._drag(R, r, v, sm, cd_am, jac)
-            a = a + a_drag
-            if jac:
-                G = G + Dr
-        if cfg.srp:
-            sun = sm[:3]
-            nu = 1.0
-            if cfg.shadow and _maybe_shadowed(r, rn2, np.array(s_hat)):
-                nu = srp.shadow_fraction(r, sun)
-            a = a + srp.srp_accel(r, sun, cr_am, nu)
-        if jac and Dv is None:
-            Dv = np.zeros_like(G)
-        return a, G, Dv
+                rows = self.field.accel_and_gradient_rows(R @ r) @ R  # [a_ef^T R; G_ef R]
+                return _Sum(*rows[0].tolist(), R.T @ rows[1:])
+            return _Sum(*(self.field.accel(R @ r) @ R).tolist(), None)
+        mu_r3 = MU_EARTH / (rn2 * math.sqrt(rn2))
+        G = (3.0 * mu_r3 / rn2) * np.outer(r, r) - mu_r3 * _EYE3 if jac else None
+        return _Sum(-mu_r3 * x, -mu_r3 * y, -mu_r3 * z, G)
 
-    def accel_and_jacobian_one(
-        self, t: float, r: np.ndarray, v: np.ndarray, cd_am: float, cr_am: float, jac: bool = True
-    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """One spacecraft: acceleration (3,), and with ``jac`` da/dr (3, 3) and da/dv (3, 3) or None
-        where there is no drag (zero); without ``jac`` both None.
 
-        The same terms as ``accel_and_jacobian`` (r, v (3,) EME2000 m, m/s; cd_am, cr_am m^2/kg) in
-        Python-float arithmetic where numpy's per-call overhead would dominate at N = 1 (the onboard
-        filter's RK4 stages); the gravity field and the rare drag and shadow terms stay numpy.
-        """
-        cfg = self.config
-        R, sm, sun, s_hat, bodies = self._time_terms(t)
-        x, y, z = r.tolist()
-        rn2 = x * x + y * y + z * z
-        G = Dv = None
-        if self._field is not None:  # evaluated Earth-fixed, rotated back: a = R^T a_ef, G = R^T G_ef R
-            if jac:
-                rows = self._field.accel_and_gradient_rows(R @ r) @ R  # [a_ef^T R; G_ef R]
-                G = R.T @ rows[1:]
-                ax, ay, az = rows[0].tolist()
-            else:
-                ax, ay, az = (self._field.accel(R @ r) @ R).tolist()
-        else:
-            mu_r3 = MU_EARTH / (rn2 * math.sqrt(rn2))
-            ax, ay, az = -mu_r3 * x, -mu_r3 * y, -mu_r3 * z
-            if jac:
-                G = (3.0 * mu_r3 / rn2) * np.outer(r, r) - mu_r3 * _EYE3
-        # third bodies (``third_body_terms`` in floats), gradient accumulated as its 6 distinct elements
+class ThirdBodies:
+    """The Sun's and the Moon's point-mass perturbations (direct minus indirect term, ``third_body_terms``)."""
+
+    def __init__(self, bodies: tuple[str, ...]) -> None:
+        self.index = [THIRD_BODIES.index(b) for b in bodies]
+        self.gm = np.array([_GM[b] for b in bodies])
+
+    def add(self, tt: _Time, r, v, cd_am, cr_am, a, G, jac: bool):
+        d = tt.sun_moon.reshape(2, 3)[self.index]
+        a3, G3 = third_body_terms(r, d, self.gm, jac)
+        return a + a3, G + G3 if jac else G, None
+
+    def add_one(self, tt: _Time, r, v, x, y, z, rn2, cd_am, cr_am, s: _Sum, jac: bool) -> None:
+        """``third_body_terms`` in floats, the gradient accumulated as its 6 distinct elements."""
         gxx = gxy = gxz = gyy = gyz = gzz = 0.0
-        for gm, dx, dy, dz, dd in bodies:
+        ax, ay, az = s.ax, s.ay, s.az
+        for gm, dx, dy, dz, dd in tt.bodies:
             q = (rn2 - 2.0 * (x * dx + y * dy + z * dz)) / dd
             rho2 = dd * (1.0 + q)
             f = q * (3.0 + q * (3.0 + q)) / (1.0 + (1.0 + q) * math.sqrt(1.0 + q))
@@ -289,39 +195,54 @@ class ForceModel:
                 gyy += k * py * py - w
                 gyz += k * py * pz
                 gzz += k * pz * pz - w
-        if jac and bodies:
-            G = G + np.array((gxx, gxy, gxz, gxy, gyy, gyz, gxz, gyz, gzz)).reshape(3, 3)
-        if cfg.drag is not None and rn2 < _DRAG_CEILING_RADIUS2:
-            a_drag, Dr, Dv = self._drag(R, r[None], v[None], sm, cd_am, jac)
+        s.ax, s.ay, s.az = ax, ay, az
+        if jac and tt.bodies:
+            s.G = s.G + np.array((gxx, gxy, gxz, gxy, gyy, gyz, gxz, gyz, gzz)).reshape(3, 3)
+
+
+class Drag:
+    """Atmospheric drag on the cannonball (below 3000 km altitude), density from ``atmosphere``.
+
+    da/dv is exact; da/dr is the co-rotation term plus the density gradient along the local vertical,
+    by a 10-m difference of the model (both heights in one density evaluation)."""
+
+    def __init__(self, model: str) -> None:
+        self.model = model
+
+    def add(self, tt: _Time, r, v, cd_am, cr_am, a, G, jac: bool):
+        if ((r * r) @ _ONES3).min() >= _DRAG_CEILING_RADIUS2:
+            return a, G, None
+        a_drag, Dr, Dv = self.terms(tt, r, v, cd_am, jac)
+        return a + a_drag, G + Dr if jac else G, Dv
+
+    def add_one(self, tt: _Time, r, v, x, y, z, rn2, cd_am, cr_am, s: _Sum, jac: bool) -> None:
+        if rn2 < _DRAG_CEILING_RADIUS2:
+            a_drag, Dr, Dv = self.terms(tt, r[None], v[None], cd_am, jac)
             dax, day, daz = a_drag[0].tolist()
-            ax, ay, az = ax + dax, ay + day, az + daz
+            s.ax, s.ay, s.az = s.ax + dax, s.ay + day, s.az + daz
             if jac:
-                G, Dv = G + Dr[0], Dv[0]
-        if cfg.srp:  # ``srp.srp_accel`` in floats
-            sx, sy, sz = sun
-            nu = 1.0
-            if cfg.shadow and _near_shadow(x * s_hat[0] + y * s_hat[1] + z * s_hat[2], rn2):
-                nu = float(srp.shadow_fraction(r, sm[:3]))
-            fx, fy, fz = x - sx, y - sy, z - sz
-            d2 = fx * fx + fy * fy + fz * fz
-            scale = srp.P_D2 * cr_am * nu / (d2 * math.sqrt(d2))
-            ax, ay, az = ax + scale * fx, ay + scale * fy, az + scale * fz
-        return np.array((ax, ay, az)), G, Dv
+                s.G, s.Dv = s.G + Dr[0], Dv[0]
 
-    def _drag(self, R, r, v, sm, cd_am, jac):
-        """Drag acceleration (N, 3) and, with jac, its partials da/dr, da/dv (N, 3, 3), else None.
+    def density(self, tt: _Time, r: np.ndarray) -> np.ndarray:
+        """Atmospheric density (N,), kg/m^3, at EME2000 positions r (N, 3)."""
+        h = atmosphere.altitude_m(r @ tt.R.T)
+        if self.model == "exponential":
+            return atmosphere.exponential_density(h)
+        sm = tt.sun_moon
+        sun = sm[:3] / math.sqrt(sm[:3] @ sm[:3])
+        r_unit = r / np.sqrt((r * r).sum(axis=-1))[..., None]
+        return atmosphere.harris_priester_density(h, r_unit, sun)
 
-        da/dv is exact; da/dr is the co-rotation term plus the density gradient along the local
-        vertical, by a 10-m difference of the model (both heights in one density evaluation).
-        """
-        wx, wy, wz = OMEGA_EARTH * R[2]  # spin axis in EME2000 = third row of EME2000 -> ITRF
+    def terms(self, tt: _Time, r, v, cd_am, jac):
+        """Drag acceleration (N, 3) and, with jac, its partials da/dr, da/dv (N, 3, 3), else None."""
+        wx, wy, wz = OMEGA_EARTH * tt.R[2]  # spin axis in EME2000 = third row of EME2000 -> ITRF
         W = np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
         v_rel = v - r @ W.T  # v_rel = v - omega x r
         if not jac:
-            return atmosphere.drag_accel(v_rel, self._density(R, r, sm), cd_am), None, None
+            return atmosphere.drag_accel(v_rel, self.density(tt, r), cd_am), None, None
         step, n = 10.0, len(r)
         r_unit = r / np.sqrt((r * r).sum(axis=-1))[..., None]
-        rho_both = self._density(R, np.concatenate([r, r + step * r_unit]), sm)
+        rho_both = self.density(tt, np.concatenate([r, r + step * r_unit]))
         rho, drho = rho_both[:n], (rho_both[n:] - rho_both[:n]) / step
         a_drag = atmosphere.drag_accel(v_rel, rho, cd_am)
         speed = np.sqrt((v_rel * v_rel).sum(axis=-1))[..., None, None]
@@ -331,6 +252,148 @@ class ForceModel:
         ratio = np.divide(drho, rho, out=np.zeros_like(drho), where=rho > 0)  # (d rho / dr) / rho along r
         Dr = -Dv @ W + a_drag[..., :, None] * (ratio[..., None, None] * r_unit[..., None, :])
         return a_drag, Dr, Dv
+
+
+class SolarRadiationPressure:
+    """Solar radiation pressure on the cannonball, with the conical Earth shadow if ``shadow``.
+
+    Its partials are left out: ~|a_srp| / |r - r_sun| ~ 1e-19 s^-2, ten orders below the gravity
+    gradient at 25 Re."""
+
+    def __init__(self, shadow: bool) -> None:
+        self.shadow = shadow
+
+    def add(self, tt: _Time, r, v, cd_am, cr_am, a, G, jac: bool):
+        sun = tt.sun_moon[:3]
+        nu = 1.0
+        if self.shadow and _maybe_shadowed(r, (r * r) @ _ONES3, np.array(tt.sun_unit)):
+            nu = srp.shadow_fraction(r, sun)
+        return a + srp.srp_accel(r, sun, cr_am, nu), G, None
+
+    def add_one(self, tt: _Time, r, v, x, y, z, rn2, cd_am, cr_am, s: _Sum, jac: bool) -> None:
+        """``srp.srp_accel`` in floats."""
+        sx, sy, sz = tt.sun
+        s_hat = tt.sun_unit
+        nu = 1.0
+        if self.shadow and _near_shadow(x * s_hat[0] + y * s_hat[1] + z * s_hat[2], rn2):
+            nu = float(srp.shadow_fraction(r, tt.sun_moon[:3]))
+        fx, fy, fz = x - sx, y - sy, z - sz
+        d2 = fx * fx + fy * fy + fz * fz
+        scale = srp.P_D2 * cr_am * nu / (d2 * math.sqrt(d2))
+        s.ax, s.ay, s.az = s.ax + scale * fx, s.ay + scale * fy, s.az + scale * fz
+
+
+class ForceModel:
+    """Total acceleration on spacecraft at (t, r, v) for one configuration and scenario epoch: the Earth's
+    gravity plus, in this order, the configured terms (``ThirdBodies``, ``Drag``, ``SolarRadiationPressure``),
+    each an object giving its acceleration and partials."""
+
+    def __init__(
+        self, config: ForceModelConfig, epoch: Epoch, chunk_s: float = 4 * 86400.0, earth_rotation=None
+    ):
+        """``earth_rotation``: optional object whose ``matrix(t)`` replaces the IAU 2006/2000A
+        EME2000 -> ITRF rotation (e.g. a uniform spin, for conservation tests)."""
+        from nodes.astro.frames import EarthRotation
+
+        self.config, self.epoch = config, epoch
+        self.gravity = EarthGravity(config.gravity_degree, config.gravity_order)
+        self.terms: list = []
+        if config.third_bodies:
+            self.terms.append(ThirdBodies(config.third_bodies))
+        if config.drag is not None:
+            self.terms.append(Drag(config.drag))
+        if config.srp:
+            self.terms.append(SolarRadiationPressure(config.shadow))
+        build = (
+            (lambda lo, hi: earth_rotation)
+            if earth_rotation
+            else (lambda lo, hi: EarthRotation(epoch, (lo, hi)))
+        )
+        self._rotation = _Chunks(build, chunk_s)
+        needs_sun = config.srp or config.drag == "harris_priester" or "sun" in config.third_bodies
+        needs_ephem = needs_sun or "moon" in config.third_bodies
+        self._ephem = (
+            _Chunks(lambda lo, hi: SunMoonTable(epoch, lo, hi, config.ephemeris), chunk_s)
+            if needs_ephem
+            else None
+        )
+        self._last_t, self._last = None, None
+        index = [THIRD_BODIES.index(b) for b in config.third_bodies]
+        self._body_slots = [(_GM[b], 3 * i) for b, i in zip(config.third_bodies, index, strict=True)]
+
+    # -- pieces ---------------------------------------------------------------------------------
+    def sun_moon(self, t: float) -> np.ndarray:
+        """(6,) geocentric Sun then Moon position at model time t, EME2000, m (from this model's ephemeris)."""
+        return self._ephem.get(t).at(t)
+
+    def rotation(self, t: float) -> np.ndarray:
+        """EME2000 -> Earth-fixed rotation matrix at model time t."""
+        return self._rotation.get(t).matrix(t)
+
+    def _time_terms(self, t: float) -> _Time:
+        if t != self._last_t:
+            R = self.rotation(t)
+            if self._ephem is None:
+                self._last = _Time(R, None, None, None, [])
+            else:
+                sm = self.sun_moon(t)
+                xyz = sm.tolist()
+                sx, sy, sz = sun = xyz[:3]
+                inv = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
+                bodies = []
+                for gm, j in self._body_slots:
+                    dx, dy, dz = xyz[j : j + 3]
+                    bodies.append((gm, dx, dy, dz, dx * dx + dy * dy + dz * dz))
+                self._last = _Time(R, sm, tuple(sun), (sx * inv, sy * inv, sz * inv), bodies)
+            self._last_t = t
+        return self._last
+
+    # -- public ---------------------------------------------------------------------------------
+    def accel(self, t: float, r: np.ndarray, v: np.ndarray, cd_am, cr_am) -> np.ndarray:
+        """Acceleration (N, 3), EME2000 m/s^2, excluding thrust.
+
+        ``cd_am`` = C_D A_drag / m and ``cr_am`` = C_R A_srp / m, m^2/kg, scalars or (N,) arrays.
+        """
+        return self._accel(t, r, v, cd_am, cr_am, False)[0]
+
+    def accel_and_jacobian(self, t: float, r: np.ndarray, v: np.ndarray, cd_am, cr_am):
+        """Acceleration (N, 3) and its partials da/dr, da/dv (N, 3, 3): each term's (the gravity
+        gradient, the third-body gradients, the drag partials; SRP's are left out)."""
+        return self._accel(t, r, v, cd_am, cr_am, True)
+
+    def _accel(self, t, r, v, cd_am, cr_am, jac):
+        if r.shape == (1, 3) and np.size(cd_am) == 1 and np.size(cr_am) == 1:
+            a, G, Dv = self.accel_and_jacobian_one(t, r[0], v[0], _as_float(cd_am), _as_float(cr_am), jac)
+            if not jac:
+                return a[None], None, None
+            return a[None], G[None], np.zeros((1, 3, 3)) if Dv is None else Dv[None]
+        tt = self._time_terms(t)
+        a, G = self.gravity.terms(tt, r, jac)
+        Dv = None
+        for term in self.terms:
+            a, G, term_Dv = term.add(tt, r, v, cd_am, cr_am, a, G, jac)
+            Dv = term_Dv if term_Dv is not None else Dv
+        if jac and Dv is None:
+            Dv = np.zeros_like(G)
+        return a, G, Dv
+
+    def accel_and_jacobian_one(
+        self, t: float, r: np.ndarray, v: np.ndarray, cd_am: float, cr_am: float, jac: bool = True
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """One spacecraft: acceleration (3,), and with ``jac`` da/dr (3, 3) and da/dv (3, 3) or None
+        where there is no drag (zero); without ``jac`` both None.
+
+        The same terms as ``accel_and_jacobian`` (r, v (3,) EME2000 m, m/s; cd_am, cr_am m^2/kg) in
+        Python-float arithmetic where numpy's per-call overhead would dominate at N = 1 (the onboard
+        filter's RK4 stages); the gravity field and the rare drag and shadow terms stay numpy.
+        """
+        tt = self._time_terms(t)
+        x, y, z = r.tolist()
+        rn2 = x * x + y * y + z * z
+        s = self.gravity.one(tt, r, x, y, z, rn2, jac)
+        for term in self.terms:
+            term.add_one(tt, r, v, x, y, z, rn2, cd_am, cr_am, s, jac)
+        return np.array((s.ax, s.ay, s.az)), s.G, s.Dv
 
 
 def _maybe_shadowed(r: np.ndarray, rn2: np.ndarray, s_hat: np.ndarray) -> bool:

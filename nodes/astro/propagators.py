@@ -276,6 +276,17 @@ class TruthPropagator:
         return (dv[1] - dv[0]) / (t_end - t_start)
 
 
+def rk4_step(derivs, t: float, y: np.ndarray, h: float, *args) -> np.ndarray:
+    """The classical 4th-order Runge-Kutta step of dy/dt = derivs(t, y, *args) from t over h: the one
+    fixed-step integrator of the onboard dynamics and of the analysis' predictions."""
+    h2 = 0.5 * h
+    k1 = derivs(t, y, *args)
+    k2 = derivs(t + h2, y + h2 * k1, *args)
+    k3 = derivs(t + h2, y + h2 * k2, *args)
+    k4 = derivs(t + h, y + h * k3, *args)
+    return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+
+
 class OnboardDynamics:
     """The onboard filter's dynamics: fixed-step RK4 of the state and its 6x6 STM.
 
@@ -313,12 +324,7 @@ class OnboardDynamics:
         Y[:, 0] = x6
         Y[:, 1:] = _EYE6
         a_extra = None if a_extra is None else np.asarray(a_extra, float)
-        h2 = 0.5 * dt
-        K1 = self._derivs(t, Y, a_extra)
-        K2 = self._derivs(t + h2, Y + h2 * K1, a_extra)
-        K3 = self._derivs(t + h2, Y + h2 * K2, a_extra)
-        K4 = self._derivs(t + dt, Y + dt * K3, a_extra)
-        Y = Y + (dt / 6.0) * (K1 + 2.0 * (K2 + K3) + K4)
+        Y = rk4_step(self._derivs, t, Y, dt, a_extra)
         return Y[:, 0].copy(), np.ascontiguousarray(Y[:, 1:])
 
     def propagate(self, t0: float, x0: np.ndarray, t1: float, step: float = 30.0):

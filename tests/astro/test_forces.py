@@ -237,11 +237,11 @@ def test_force_model_tables_rebuilt_per_chunk_give_the_same_forces():
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("gravity_degree", 30, "gravity_degree must be an integer 0..21"),
-        ("gravity_order", 9, "gravity_order must be an integer 0..gravity_degree"),
-        ("third_bodies", ("venus",), "third_bodies entries"),
-        ("ephemeris", "de430", "ephemeris must be one of"),
-        ("drag", "jacchia", "drag must be None or one of"),
+        ("gravity_degree", 30, r"gravity_degree: 30: must be an integer 0..21"),
+        ("gravity_order", 9, r"gravity_order: 9: must be an integer 0..gravity_degree"),
+        ("third_bodies", ("venus",), r"third_bodies: 'venus': must be in \('sun', 'moon'\)"),
+        ("ephemeris", "de430", r"ephemeris: 'de430': must be one of"),
+        ("drag", "jacchia", r"drag: 'jacchia': must be null or one of"),
     ],
 )
 def test_force_model_config_names_the_bad_field(field, value, message):
@@ -249,3 +249,31 @@ def test_force_model_config_names_the_bad_field(field, value, message):
 
     with pytest.raises(ValueError, match=message):
         onboard_default().with_(**{field: value})
+
+
+def test_force_terms_are_objects_that_add_up():
+    """The model is the Earth's gravity plus its configured terms; the total is their sum, for several
+    spacecraft at once and for one (the float path of the onboard filter)."""
+    from nodes.astro.forces import Drag, ForceModel, SolarRadiationPressure, ThirdBodies, onboard_default
+
+    model = ForceModel(onboard_default(), EPOCH)
+    assert [type(t) for t in model.terms] == [ThirdBodies, Drag, SolarRadiationPressure]
+    assert [type(t) for t in ForceModel(onboard_default().with_(drag=None, srp=False), EPOCH).terms] == [ThirdBodies]
+    r = np.array([[6.9e6, 1.0e5, -2.0e5], [-3.0e7, 1.2e8, 4.0e7]])  # in the drag layer, and near apogee
+    v = np.array([[100.0, 7.5e3, 300.0], [-900.0, -100.0, 50.0]])
+    cd_am, cr_am, t = np.array([0.0137, 0.0137]), np.array([0.0032, 0.0032]), 7200.0
+    tt = model._time_terms(t)
+    zero = np.zeros_like(r)
+    total, parts = model.accel_and_jacobian(t, r, v, cd_am, cr_am), []
+    a, G = model.gravity.terms(tt, r, True)
+    for term in model.terms:
+        da, dG, _ = term.add(tt, r, v, cd_am, cr_am, zero, np.zeros((2, 3, 3)), True)
+        parts.append(da)
+        a, G = a + da, G + dG
+    np.testing.assert_array_equal(total[0], a)
+    np.testing.assert_array_equal(total[1], G)
+    assert np.linalg.norm(parts[1][0]) > 1e-7 and not parts[1][1].any()  # drag at 530 km only
+    for k in range(2):
+        one = model.accel_and_jacobian_one(t, r[k], v[k], 0.0137, 0.0032)
+        np.testing.assert_allclose(one[0], total[0][k], rtol=1e-13)
+        np.testing.assert_allclose(one[1], total[1][k], rtol=1e-12, atol=1e-22)
