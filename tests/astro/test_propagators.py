@@ -213,5 +213,5 @@ def test_bad_burns_and_properties_name_the_field(kwargs, message):
     base = dict(start_s=0.0, duration_s=10.0, thrust_n=1.0, isp_s=200.0)
     with pytest.raises(ValueError, match=message):
         FiniteBurn(**{**base, **kwargs})
-    with pytest.raises(ValueError, match="mass_kg: -1.0: must be > 0"):
+    with pytest.raises(ValueError, match=r"mass_kg: -1.0: must be > 0"):
         SpacecraftProperties(mass_kg=-1.0)

@@ -10,21 +10,8 @@ import numpy as np
 import pytest
 from oracle import MessageTypes, ObjectCodec
 
-from msgs_py import cdr, contract
+from msgs_py import cdr, contract, records
 from msgs_py.codec import Codec
-from msgs_py.records import (
-    PSEUDORANGE_DTYPE,
-    RESIDUAL_DTYPE,
-    AveragedAcceleration,
-    Diagnostic,
-    Estimate,
-    OrbitState,
-    Progress,
-    PseudorangeSet,
-    Residuals,
-    Thrust,
-    TruthClock,
-)
 from nodes.astro.time import Epoch
 
 EPOCH = Epoch.from_iso("2017-05-15T00:00:00", "GPS")
@@ -49,16 +36,16 @@ def _rows(rng, dtype: np.dtype, n: int) -> np.ndarray:
 # A random record of each topic; the test fails for a topic that has none.
 RECORDS = {
     contract.CLOCK.name: _t,
-    contract.TRUTH_ODOM.name: lambda rng: OrbitState(_t(rng), rng.normal(size=3) * 1e7, rng.normal(size=3) * 1e3),
-    contract.TRUTH_CLOCK.name: lambda rng: TruthClock(_t(rng), rng.normal(size=3) * [1e-3, 1e-10, 1e-15]),
-    contract.TRUTH_THRUST.name: lambda rng: Thrust(_t(rng), rng.normal(size=3) * 1e-3),
-    contract.PSEUDORANGES.name: lambda rng: PseudorangeSet(_t(rng), _rows(rng, PSEUDORANGE_DTYPE, rng.integers(0, 13))),
-    contract.GNC_ACCEL.name: lambda rng: AveragedAcceleration(_t(rng), rng.normal(size=3) * 1e-3, _cov(rng, 3) * 1e-12),
-    contract.GEONS_STATE.name: lambda rng: Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 7, 1),
-    contract.GEONS_ODOM.name: lambda rng: Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 0, 0),
-    contract.GEONS_RESIDUALS.name: lambda rng: Residuals(_t(rng), _rows(rng, RESIDUAL_DTYPE, rng.integers(0, 9))),
-    contract.DIAGNOSTICS.name: lambda rng: Diagnostic(_t(rng), "/mms2/geons", int(rng.integers(0, 3)), "edits", {"used": "11", "é": "x"}),
-    contract.PROGRESS.name: lambda rng: Progress("/mms1/navigator", _t(rng), {"/mms1/gps/pseudoranges": 7}, bool(rng.integers(2)), "abc"),
+    contract.TRUTH_ODOM.name: lambda rng: records.OrbitState(_t(rng), rng.normal(size=3) * 1e7, rng.normal(size=3) * 1e3),
+    contract.TRUTH_CLOCK.name: lambda rng: records.TruthClock(_t(rng), rng.normal(size=3) * [1e-3, 1e-10, 1e-15]),
+    contract.TRUTH_THRUST.name: lambda rng: records.Thrust(_t(rng), rng.normal(size=3) * 1e-3),
+    contract.PSEUDORANGES.name: lambda rng: records.PseudorangeSet(_t(rng), _rows(rng, records.PSEUDORANGE_DTYPE, rng.integers(0, 13))),
+    contract.GNC_ACCEL.name: lambda rng: records.AveragedAcceleration(_t(rng), rng.normal(size=3) * 1e-3, _cov(rng, 3) * 1e-12),
+    contract.GEONS_STATE.name: lambda rng: records.Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 7, 1),
+    contract.GEONS_ODOM.name: lambda rng: records.Estimate(_t(rng), rng.normal(size=9) * 1e6, _cov(rng, 9), 0, 0),
+    contract.GEONS_RESIDUALS.name: lambda rng: records.Residuals(_t(rng), _rows(rng, records.RESIDUAL_DTYPE, rng.integers(0, 9))),
+    contract.DIAGNOSTICS.name: lambda rng: records.Diagnostic(_t(rng), "/mms2/geons", int(rng.integers(0, 3)), "edits", {"used": "11", "é": "x"}),
+    contract.PROGRESS.name: lambda rng: records.Progress("/mms1/navigator", _t(rng), {"/mms1/gps/pseudoranges": 7}, bool(rng.integers(2)), "abc"),
 }  # fmt: skip
 
 
@@ -77,9 +64,9 @@ def same(a, b) -> bool:
     return a == b
 
 
-def _decoded_geons_odom(est: Estimate) -> OrbitState:
+def _decoded_geons_odom(est: records.Estimate) -> records.OrbitState:
     """geons/odom carries the estimate's position and velocity (and their covariance blocks)."""
-    return OrbitState(est.t, est.state[:3], est.state[3:6])
+    return records.OrbitState(est.t, est.state[:3], est.state[3:6])
 
 
 def _expected(topic: contract.Topic, record):

@@ -13,24 +13,9 @@ from typing import Any
 
 import numpy as np
 
+from msgs_py import records
 from msgs_py.cdr import DATATYPES, DTYPES, rosbags_typestore, select_fields
 from msgs_py.codec import FRAME_ID
-from msgs_py.records import (
-    CLOCK_DTYPE,
-    GEONS_STATE_DTYPE,
-    N_STATE,
-    PSEUDORANGE_DTYPE,
-    RESIDUAL_DTYPE,
-    AveragedAcceleration,
-    Diagnostic,
-    Estimate,
-    OrbitState,
-    Progress,
-    PseudorangeSet,
-    Residuals,
-    Thrust,
-    TruthClock,
-)
 
 
 class MessageTypes:
@@ -164,40 +149,44 @@ class ObjectCodec:
             twist=T("geometry_msgs/msg/TwistWithCovariance", twist=twist, covariance=twist_cov.ravel()),
         )
 
-    def from_odometry(self, msg: Any) -> OrbitState:
-        return OrbitState(
+    def from_odometry(self, msg: Any) -> records.OrbitState:
+        return records.OrbitState(
             self.time_of(msg.header.stamp),
             self._xyz(msg.pose.pose.position),
             self._xyz(msg.twist.twist.linear),
         )
 
-    def truth_odom(self, rec: OrbitState) -> Any:
+    def truth_odom(self, rec: records.OrbitState) -> Any:
         return self.odometry(rec.t, rec.r, rec.v)
 
-    def geons_odom(self, est: Estimate) -> Any:
+    def geons_odom(self, est: records.Estimate) -> Any:
         return self.odometry(est.t, est.state[:3], est.state[3:6], est.covariance[:6, :6])
 
-    def truth_clock(self, rec: TruthClock) -> Any:
-        return pack(self.types, self.header(rec.t), np.array([tuple(rec.clock)], CLOCK_DTYPE))
+    def truth_clock(self, rec: records.TruthClock) -> Any:
+        return pack(self.types, self.header(rec.t), np.array([tuple(rec.clock)], records.CLOCK_DTYPE))
 
-    def from_truth_clock(self, msg: Any) -> TruthClock:
-        return TruthClock(self.time_of(msg.header.stamp), np.array(unpack(msg, CLOCK_DTYPE)[0].tolist()))
+    def from_truth_clock(self, msg: Any) -> records.TruthClock:
+        return records.TruthClock(
+            self.time_of(msg.header.stamp), np.array(unpack(msg, records.CLOCK_DTYPE)[0].tolist())
+        )
 
-    def thrust(self, rec: Thrust) -> Any:
+    def thrust(self, rec: records.Thrust) -> Any:
         return self.types(
             "geometry_msgs/msg/AccelStamped", header=self.header(rec.t), accel=self._accel(rec.accel)
         )
 
-    def from_thrust(self, msg: Any) -> Thrust:
-        return Thrust(self.time_of(msg.header.stamp), self._xyz(msg.accel.linear))
+    def from_thrust(self, msg: Any) -> records.Thrust:
+        return records.Thrust(self.time_of(msg.header.stamp), self._xyz(msg.accel.linear))
 
-    def pseudoranges(self, pset: PseudorangeSet) -> Any:
-        return pack(self.types, self.header(pset.t_tag), pset.points.astype(PSEUDORANGE_DTYPE, copy=False))
+    def pseudoranges(self, pset: records.PseudorangeSet) -> Any:
+        return pack(
+            self.types, self.header(pset.t_tag), pset.points.astype(records.PSEUDORANGE_DTYPE, copy=False)
+        )
 
-    def from_pseudoranges(self, msg: Any) -> PseudorangeSet:
-        return PseudorangeSet(self.time_of(msg.header.stamp), unpack(msg, PSEUDORANGE_DTYPE))
+    def from_pseudoranges(self, msg: Any) -> records.PseudorangeSet:
+        return records.PseudorangeSet(self.time_of(msg.header.stamp), unpack(msg, records.PSEUDORANGE_DTYPE))
 
-    def gnc_accel(self, avg: AveragedAcceleration) -> Any:
+    def gnc_accel(self, avg: records.AveragedAcceleration) -> Any:
         cov = np.zeros((6, 6))
         cov[:3, :3] = avg.covariance
         body = self.types(
@@ -207,36 +196,40 @@ class ObjectCodec:
             "geometry_msgs/msg/AccelWithCovarianceStamped", header=self.header(avg.t_mark), accel=body
         )
 
-    def from_gnc_accel(self, msg: Any) -> AveragedAcceleration:
+    def from_gnc_accel(self, msg: Any) -> records.AveragedAcceleration:
         cov = np.asarray(msg.accel.covariance, float).reshape(6, 6)[:3, :3].copy()
-        return AveragedAcceleration(self.time_of(msg.header.stamp), self._xyz(msg.accel.accel.linear), cov)
+        return records.AveragedAcceleration(
+            self.time_of(msg.header.stamp), self._xyz(msg.accel.accel.linear), cov
+        )
 
-    def geons_state(self, est: Estimate) -> Any:
-        row = np.zeros(1, GEONS_STATE_DTYPE)
-        for k, name in enumerate(GEONS_STATE_DTYPE.names[:N_STATE]):
+    def geons_state(self, est: records.Estimate) -> Any:
+        row = np.zeros(1, records.GEONS_STATE_DTYPE)
+        for k, name in enumerate(records.GEONS_STATE_DTYPE.names[: records.N_STATE]):
             row[name] = est.state[k]
-        for i in range(N_STATE):
-            for j in range(i, N_STATE):
+        for i in range(records.N_STATE):
+            for j in range(i, records.N_STATE):
                 row[f"cov_{i}_{j}"] = est.covariance[i, j]
         row["n_used"], row["n_edited"] = est.n_used, est.n_edited
         return pack(self.types, self.header(est.t), row)
 
-    def from_geons_state(self, msg: Any) -> Estimate:
-        row = unpack(msg, GEONS_STATE_DTYPE)[0]
-        cov = np.empty((N_STATE, N_STATE))
-        for i in range(N_STATE):
-            for j in range(i, N_STATE):
+    def from_geons_state(self, msg: Any) -> records.Estimate:
+        row = unpack(msg, records.GEONS_STATE_DTYPE)[0]
+        cov = np.empty((records.N_STATE, records.N_STATE))
+        for i in range(records.N_STATE):
+            for j in range(i, records.N_STATE):
                 cov[i, j] = cov[j, i] = row[f"cov_{i}_{j}"]
-        state = np.array([row[n] for n in GEONS_STATE_DTYPE.names[:N_STATE]])
-        return Estimate(self.time_of(msg.header.stamp), state, cov, int(row["n_used"]), int(row["n_edited"]))
+        state = np.array([row[n] for n in records.GEONS_STATE_DTYPE.names[: records.N_STATE]])
+        return records.Estimate(
+            self.time_of(msg.header.stamp), state, cov, int(row["n_used"]), int(row["n_edited"])
+        )
 
-    def residuals(self, rec: Residuals) -> Any:
-        return pack(self.types, self.header(rec.t), rec.rows.astype(RESIDUAL_DTYPE, copy=False))
+    def residuals(self, rec: records.Residuals) -> Any:
+        return pack(self.types, self.header(rec.t), rec.rows.astype(records.RESIDUAL_DTYPE, copy=False))
 
-    def from_residuals(self, msg: Any) -> Residuals:
-        return Residuals(self.time_of(msg.header.stamp), unpack(msg, RESIDUAL_DTYPE))
+    def from_residuals(self, msg: Any) -> records.Residuals:
+        return records.Residuals(self.time_of(msg.header.stamp), unpack(msg, records.RESIDUAL_DTYPE))
 
-    def diagnostics(self, rec: Diagnostic) -> Any:
+    def diagnostics(self, rec: records.Diagnostic) -> Any:
         T = self.types
         kv = [T("diagnostic_msgs/msg/KeyValue", key=k, value=str(v)) for k, v in rec.values.items()]
         status = T(
@@ -249,19 +242,19 @@ class ObjectCodec:
         )
         return T("diagnostic_msgs/msg/DiagnosticArray", header=self.header(rec.t), status=[status])
 
-    def from_diagnostics(self, msg: Any) -> Diagnostic:
+    def from_diagnostics(self, msg: Any) -> records.Diagnostic:
         s = msg.status[0]
         level = s.level[0] if isinstance(s.level, bytes) else int(s.level)
         values = {kv.key: kv.value for kv in s.values}
-        return Diagnostic(self.time_of(msg.header.stamp), s.name, level, s.message, values)
+        return records.Diagnostic(self.time_of(msg.header.stamp), s.name, level, s.message, values)
 
-    def progress(self, rec: Progress) -> Any:
+    def progress(self, rec: records.Progress) -> Any:
         return self.diagnostics(
-            Diagnostic(rec.t, rec.node, 0, rec.run, {**rec.published, "_done": int(rec.done)})
+            records.Diagnostic(rec.t, rec.node, 0, rec.run, {**rec.published, "_done": int(rec.done)})
         )
 
-    def from_progress(self, msg: Any) -> Progress:
+    def from_progress(self, msg: Any) -> records.Progress:
         d = self.from_diagnostics(msg)
         values = {k: int(v) for k, v in d.values.items()}
         done = bool(values.pop("_done", 0))
-        return Progress(d.node, d.t, values, done, d.message)
+        return records.Progress(d.node, d.t, values, done, d.message)
