@@ -86,10 +86,13 @@ def _truth(recs: list) -> dict[str, np.ndarray]:
 
 
 def _estimates(recs: list) -> dict[str, np.ndarray]:
+    """The estimates, the covariance symmetric from its upper triangle (what geons/state carries, so a
+    batch run's records give the same columns as its bag)."""
+    upper = np.triu(np.array([e.covariance for e in recs]).reshape(-1, N_STATE, N_STATE))
     return {
         "est_t": np.array([e.t for e in recs], float),
         "est_state": np.array([e.state for e in recs]).reshape(-1, N_STATE),
-        "est_cov": np.array([e.covariance for e in recs]).reshape(-1, N_STATE, N_STATE),
+        "est_cov": upper + np.triu(upper, 1).transpose(0, 2, 1),
         "n_used": np.array([e.n_used for e in recs], int),
         "n_edited": np.array([e.n_edited for e in recs], int),
     }

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import TYPE_CHECKING, NamedTuple
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -99,17 +99,17 @@ class _Chunks:
         return self._obj
 
 
-class _Time(NamedTuple):
-    """What every term needs at one model time (kept for the last t: RK4's two midpoint stages share it,
-    and a step's first stage the previous step's last): the EME2000 -> Earth-fixed rotation, the Sun then
-    Moon positions (6,) m, and as floats the Sun's position, its unit vector and the third bodies
+class _Time:
+    """What every term needs at one model time, updated in place when t changes (kept for the last t:
+    RK4's two midpoint stages share it, and a step's first stage the previous step's last): the
+    EME2000 -> Earth-fixed rotation ``R``, the Sun then Moon positions ``sun_moon`` (6,) m, and as
+    floats the Sun's position ``sun``, its unit vector ``sun_unit`` and the third bodies ``bodies``
     [(gm, dx, dy, dz, |d|^2), ...]."""
 
-    R: np.ndarray
-    sun_moon: np.ndarray | None
-    sun: tuple[float, float, float] | None
-    sun_unit: tuple[float, float, float] | None
-    bodies: list[tuple[float, float, float, float, float]]
+    __slots__ = ("R", "bodies", "sun", "sun_moon", "sun_unit", "t")
+
+    def __init__(self) -> None:
+        self.t = None
 
 
 class _Sum:
@@ -317,7 +317,7 @@ class ForceModel:
             if needs_ephem
             else None
         )
-        self._last_t, self._last = None, None
+        self._tt = _Time()
         index = [THIRD_BODIES.index(b) for b in config.third_bodies]
         self._body_slots = [(_GM[b], 3 * i) for b, i in zip(config.third_bodies, index, strict=True)]
 
@@ -331,22 +331,22 @@ class ForceModel:
         return self._rotation.get(t).matrix(t)
 
     def _time_terms(self, t: float) -> _Time:
-        if t != self._last_t:
-            R = self.rotation(t)
-            if self._ephem is None:
-                self._last = _Time(R, None, None, None, [])
-            else:
-                sm = self.sun_moon(t)
+        tt = self._tt
+        if t != tt.t:
+            tt.R = self.rotation(t)
+            tt.sun_moon = tt.sun = tt.sun_unit = None
+            tt.bodies = []
+            if self._ephem is not None:
+                tt.sun_moon = sm = self.sun_moon(t)
                 xyz = sm.tolist()
-                sx, sy, sz = sun = xyz[:3]
+                sx, sy, sz = tt.sun = xyz[:3]
                 inv = 1.0 / math.sqrt(sx * sx + sy * sy + sz * sz)
-                bodies = []
+                tt.sun_unit = (sx * inv, sy * inv, sz * inv)
                 for gm, j in self._body_slots:
                     dx, dy, dz = xyz[j : j + 3]
-                    bodies.append((gm, dx, dy, dz, dx * dx + dy * dy + dz * dz))
-                self._last = _Time(R, sm, tuple(sun), (sx * inv, sy * inv, sz * inv), bodies)
-            self._last_t = t
-        return self._last
+                    tt.bodies.append((gm, dx, dy, dz, dx * dx + dy * dy + dz * dz))
+            tt.t = t
+        return tt
 
     # -- public ---------------------------------------------------------------------------------
     def accel(self, t: float, r: np.ndarray, v: np.ndarray, cd_am, cr_am) -> np.ndarray:

@@ -63,12 +63,11 @@ class GeonsModel:
         return out
 
     def _records(self, outputs: list[GeonsOutput]) -> list[tuple[str, Any]]:
-        """The records of the filter's outputs, as the messages carry them; the filter's counters are read
-        as they stand after the call that made them, so they do not depend on how the inputs were batched."""
+        """The records of the filter's outputs; its counters are read as they stand after the call that
+        made them, so they do not depend on how the inputs were batched."""
         f, records = self.filter, []
         for out in outputs:
-            upper = np.triu(out.covariance)  # as geons/state carries it: the upper triangle
-            est = Estimate(out.t, out.state, upper + np.triu(upper, 1).T, out.n_used, out.n_edited)
+            est = Estimate(out.t, out.state, out.covariance, out.n_used, out.n_edited)
             records += [(GEONS_STATE.name, est), (GEONS_ODOM.name, est)]
             if out.kind == "measurement":
                 records.append((GEONS_RESIDUALS.name, Residuals(out.t, out.residuals)))
