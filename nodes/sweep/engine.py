@@ -110,7 +110,12 @@ class DaskEngine:
     def submit(self, task: Task, done: Callable[[Task, Future], None]) -> None:
         future = self.client.submit(run_task, task, key=f"navloop-{task.slug}-{task.seed}-{task.key[:16]}")
         self._futures.add(future)
-        future.add_done_callback(lambda f: done(task, f))
+
+        def finished(f) -> None:
+            self._futures.discard(f)  # once collected, the cluster may forget the result
+            done(task, f)
+
+        future.add_done_callback(finished)
 
     def interrupt(self) -> None:
         self.client.cancel(list(self._futures))

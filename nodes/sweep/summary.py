@@ -305,7 +305,11 @@ def _ratio(r: dict) -> str:
         return "–"
     if r["ci95"] is None:
         return f"{r['ratio']:.3g} (n = {r['n']})"
-    text = f"{r['ratio']:.3g} [{r['ci95'][0]:.3g} – {r['ci95'][1]:.3g}]"
+    lo, hi = r["ci95"]
+    digits = 3  # more where a significant interval would otherwise print as "1 – 1"
+    while digits < 7 and r["significant"] and f"{lo:.{digits}g}" == f"{hi:.{digits}g}" == f"{1.0:.{digits}g}":
+        digits += 1
+    text = f"{r['ratio']:.{digits}g} [{lo:.{digits}g} – {hi:.{digits}g}]"
     return f"**{text}**" if r["significant"] else text
 
 

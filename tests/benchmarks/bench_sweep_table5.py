@@ -1,8 +1,8 @@
 """Benchmark: the Table 5 sweep on 20 seeds (7 cases x 20 = 140 six-day MMS1 tasks), batch mode, wall time.
 
 Runs ``navloop sweep scenarios/sweeps/table5_clock.yaml --seeds 20`` from scratch (a fresh ``--out``
-unless one is given: a rerun there would come from the cache) and prints the wall time, the CPU time of
-the command and its workers, CPU per task, and the load average around it. Target (issue 13): <= 6 min
+unless one is given: a rerun there would come from the cache) and prints the wall time, the CPU time
+inside the tasks (total and per task, as the tasks measure it), and the load average around it. Target (issue 13): <= 6 min
 wall on this 2-core machine.
 
     python tests/benchmarks/bench_sweep_table5.py [--seeds N] [--out DIR] [-- extra navloop sweep args]
@@ -13,7 +13,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile
@@ -40,14 +39,12 @@ def main() -> None:
         t0 = time.monotonic()
         code = subprocess.call(cmd, cwd=ROOT, env={**os.environ, "PYTHONPATH": str(ROOT)})
         wall = time.monotonic() - t0
-        usage = resource.getrusage(resource.RUSAGE_CHILDREN)
-        cpu = usage.ru_utime + usage.ru_stime
         summary = json.loads((out / "sweep.json").read_text())
         n = summary["tasks"]["done"]
         print(
             f"\n{Path(args.sweep).stem} x {args.seeds} seeds: {n}/{summary['tasks']['total']} tasks, exit {code}; "
-            f"wall {wall:.0f} s ({wall / 60:.1f} min); CPU {cpu:.0f} s in all processes, "
-            f"{summary['tasks']['cpu_s'] / max(n, 1):.2f} s per task inside the tasks; "
+            f"wall {wall:.0f} s ({wall / 60:.1f} min); CPU inside the tasks {summary['tasks']['cpu_s']:.0f} s, "
+            f"{summary['tasks']['cpu_s'] / max(n, 1):.2f} s per task; "
             f"load average {load0[0]:.1f} before, {os.getloadavg()[0]:.1f} after"
         )
 
