@@ -304,6 +304,7 @@ class ForceModel:
             self.terms.append(Drag(config.drag))
         if config.srp:
             self.terms.append(SolarRadiationPressure(config.shadow))
+        self._add_one = tuple(t.add_one for t in self.terms)
         build = (
             (lambda lo, hi: earth_rotation)
             if earth_rotation
@@ -391,8 +392,8 @@ class ForceModel:
         x, y, z = r.tolist()
         rn2 = x * x + y * y + z * z
         s = self.gravity.one(tt, r, x, y, z, rn2, jac)
-        for term in self.terms:
-            term.add_one(tt, r, v, x, y, z, rn2, cd_am, cr_am, s, jac)
+        for add_one in self._add_one:
+            add_one(tt, r, v, x, y, z, rn2, cd_am, cr_am, s, jac)
         return np.array((s.ax, s.ay, s.az)), s.G, s.Dv
 
 
