@@ -13,6 +13,7 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
     onboard:
       force_model: {...}             # default: Table 1 GEONS column
       spacecraft: {srp_area_m2: 2.02}  # the filter's spacecraft model (other fields from the truth's)
+      estimator: geons               # the onboard estimator (nodes.roles.ESTIMATORS: geons, ekf)
     gps: {...}                       # GPS constellation (nodes.roles.navigator)
     receiver: {...}                  # Navigator receiver (nodes.roles.navigator)
     uso_clock: {...}                 # USO truth clock (nodes.roles.truth_world.uso_clock.UsoClockParams)
@@ -95,6 +96,7 @@ class Scenario:
     truth_force_model: Any  # nodes.astro.forces.ForceModelConfig
     onboard_force_model: Any
     spacecraft: tuple[SpacecraftConfig, ...]
+    estimator: str  # the onboard estimator's name (``nodes.roles.ESTIMATORS``)
     mapping: Mapping[str, Any] = field(repr=False)  # the file's content as loaded (for records and sweeps)
 
     def spacecraft_named(self, name: str) -> SpacecraftConfig:
@@ -162,7 +164,11 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
         f"must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
     )
     onboard = f.sub("onboard", {})
-    onboard.known({"force_model", "spacecraft"})
+    onboard.known({"force_model", "spacecraft", "estimator"})
+    from nodes.roles import ESTIMATORS
+
+    estimator = onboard.get("estimator", str, "geons")
+    onboard.check("estimator", estimator, estimator in ESTIMATORS, f"must be one of {sorted(ESTIMATORS)}")
     from nodes.astro import forces
 
     truth_fm = truth.sub("force_model", {}).build(lambda m: _with(forces.truth_default(), m))
@@ -182,7 +188,9 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
             Fields(path, params, f"spacecraft[{sc.name}].{section}").build(
                 lambda p, s=section: _construct(s, p)
             )
-    return Scenario(name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, dict(mapping))
+    return Scenario(
+        name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, estimator, dict(mapping)
+    )
 
 
 def _with(default: Any, mapping: Mapping[str, Any]) -> Any:

@@ -21,8 +21,6 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ("nodes.errors", "nodes.config", "nodes.rng", "nodes.rosenv", "nodes.astro", "nodes.bag")
-# Imports that still cross between roles, to be removed, not added to.
-KNOWN_SIDEWAYS = {("nodes.roles.geons.filter", "nodes.roles.truth_world.uso_clock")}
 
 
 def _modules() -> dict[str, Path]:
@@ -98,7 +96,7 @@ def test_no_import_runs_upward_or_across_roles() -> None:
             if layer(module) == 2 and theirs and theirs != mine:
                 sideways.add((module, target))
     assert not upward, "\n".join(sorted(upward))
-    assert sideways <= KNOWN_SIDEWAYS, sorted(sideways - KNOWN_SIDEWAYS)
+    assert not sideways, sorted(sideways)
 
 
 def test_rclpy_is_started_only_through_rosenv() -> None:

@@ -7,6 +7,8 @@ import datetime as dt
 import json
 from pathlib import Path
 
+from nodes.roles import ESTIMATORS
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", type=Path, help="scenario YAML file (see scenarios/README.md)")
@@ -22,6 +24,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=["geons"],
         help="roles NOT started: you run your own estimator on the same topics (see README)",
     )
+    parser.add_argument(
+        "--estimator",
+        choices=sorted(ESTIMATORS),
+        help="the onboard estimator to run (sets the scenario's onboard.estimator; default: the scenario's)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 
 
@@ -30,7 +37,8 @@ def run(args: argparse.Namespace) -> int:
     from nodes.launch.graph import build_graph
     from nodes.scenario import load_scenario
 
-    scenario = load_scenario(args.scenario)
+    overrides = {"onboard": {"estimator": args.estimator}} if args.estimator else None
+    scenario = load_scenario(args.scenario, overrides)
     seed = scenario.seed if args.seed is None else args.seed
     if args.rate < 0:
         raise UserError(f"--rate {args.rate}: must be >= 0")
@@ -39,9 +47,13 @@ def run(args: argparse.Namespace) -> int:
     if out.exists() and any(out.iterdir()):
         raise UserError(f"--out {out}: exists and is not empty")
     out.mkdir(parents=True, exist_ok=True)
+    scenario_path = args.scenario.resolve()
+    if overrides:  # the nodes read the scenario with the override, from the run directory
+        scenario_path = (out / "scenario.yaml").resolve()
+        scenario_path.write_text(scenario.to_yaml())
     graph = build_graph(
         scenario.names,
-        str(args.scenario.resolve()),
+        str(scenario_path),
         seed,
         str(out.resolve()),
         args.rate,

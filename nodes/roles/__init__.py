@@ -26,6 +26,13 @@ def _builtin(role: str, model_class: str) -> Role:
     return Role(f"nodes.roles.{role}", f"nodes.roles.{role}.model:{model_class}")
 
 
+# The onboard estimators the geons role can run (a scenario's onboard.estimator): name -> "module:Class",
+# each taking (config, dynamics, x0, P0, t0) and implementing nodes.roles.geons.estimator.Estimator.
+ESTIMATORS = {
+    "geons": "nodes.roles.geons.filter:GeonsFilter",
+    "ekf": "nodes.roles.geons.ekf:PlainEkf",
+}
+
 # The spacecraft roles: each contract producer of per-spacecraft topics has its entry here.
 SPACECRAFT_ROLES: dict[str, Role] = {
     "truth_world": _builtin("truth_world", "TruthWorldModel"),

@@ -11,6 +11,7 @@ from geons_oracle import JosephEKF, PointMass, process_noise
 from geons_sim import RE, elliptic_state, measurement_sets, simulate_set, truth_arc
 from scipy import stats
 
+from msgs_py.codec import geons_row
 from msgs_py.records import (
     EDIT_INVALID,
     EDIT_LOW_RAY,
@@ -18,8 +19,10 @@ from msgs_py.records import (
     EDIT_RESIDUAL,
     PSEUDORANGE_DTYPE,
     AveragedAcceleration,
+    Estimate,
     PseudorangeSet,
 )
+from nodes.astro.clock import clock_noise_covariance, clock_transition_matrix
 from nodes.astro.constants import C_LIGHT
 from nodes.rng import component_rng
 from nodes.roles.geons import (
@@ -30,7 +33,6 @@ from nodes.roles.geons import (
     perturbed_initial_state,
 )
 from nodes.roles.geons.ud import ud_to_cov
-from nodes.roles.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
 
 DYN = PointMass()
 TRUTH_CLOCK = np.array([3.6343e-3, 1.54e-10, 2.0e-15])  # s, s/s, s/s^2 (seed 000 Table 4, truth)
@@ -273,20 +275,22 @@ def test_outputs_periodic_and_per_set_in_si_units():
     assert periodic == [120.0, 240.0]
     meas = [o for o in outs if o.kind == "measurement"]
     assert [o.t for o in meas] == [30.0 * k for k in range(9)]
-    fields = meas[-1].fields()
-    assert abs(fields["clock_bias"] - TRUTH_CLOCK[0]) < 1e-6  # seconds, not metres
-    assert fields["cov_6_6"] == meas[-1].covariance[6, 6] and "cov_8_0" not in fields
-    assert len(fields) == 1 + 9 + 45
+    last = meas[-1]
+    row = geons_row(Estimate(last.t, last.state, last.covariance, last.n_used, last.n_edited))[0]  # geons/state
+    assert abs(row["clock_bias"] - TRUTH_CLOCK[0]) < 1e-6  # seconds, not metres
+    assert row["cov_6_6"] == last.covariance[6, 6] and "cov_8_0" not in row.dtype.names
+    assert len(row.dtype.names) == 9 + 45 + 2
 
 
 @pytest.mark.parametrize(
     ("d", "message"),
     [
-        ({"sigma_pseudorange_m": -4.0}, "sigma_pseudorange_m: must be > 0, got -4.0"),
-        ({"edit_ratio": "nine"}, "edit_ratio: expected a finite number, got 'nine'"),
-        ({"step": 30}, r"unknown field\(s\) \['step'\]"),
-        ({"use_receiver_sigma": 1}, "use_receiver_sigma: expected true/false"),
-        ({"clock_q2_s2_per_s3": -1e-26}, "clock_q2_s2_per_s3: must be >= 0"),
+        ({"sigma_pseudorange_m": -4.0}, "sigma_pseudorange_m: -4.0: must be > 0"),
+        ({"edit_ratio": "nine"}, "edit_ratio: 'nine': expected a finite number"),
+        ({"step": 30}, r"step: 30: unknown field \(known: accel_noise_psd_m2_per_s3,"),
+        ({"use_receiver_sigma": 1}, "use_receiver_sigma: 1: expected true or false"),
+        ({"clock_q2_s2_per_s3": -1e-26}, "clock_q2_s2_per_s3: -1e-26: must be >= 0"),
+        ({"clock_q3_s2_per_s5": "1e-38"}, "clock_q3_s2_per_s5: '1e-38': expected a finite number"),
     ],
 )
 def test_config_errors_name_field_and_value(d, message):
@@ -295,9 +299,12 @@ def test_config_errors_name_field_and_value(d, message):
 
 
 def test_config_from_dict_accepts_scenario_values():
-    cfg = GeonsConfig.from_dict(
-        {"step_s": 30, "edit_ratio": 16, "maneuver_accel_sigma_m_per_s2": None, "clock_q3_s2_per_s5": "1e-38"}
+    from nodes.config import parse_yaml
+
+    section = parse_yaml(
+        "{step_s: 30, edit_ratio: 16, maneuver_accel_sigma_m_per_s2: null, clock_q3_s2_per_s5: 1e-38}", "s"
     )
+    cfg = GeonsConfig.from_dict(section)
     assert cfg.step_s == 30.0 and cfg.edit_ratio == 16.0 and cfg.clock_q3_s2_per_s5 == 1e-38
     assert GeonsConfig.from_dict(cfg.to_dict()) == cfg
 

@@ -7,14 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from nodes.roles.truth_world.uso_clock import (
-    TABLE5_CASES,
-    UsoClockParams,
-    UsoTruthClock,
-    clock_noise_covariance,
-    clock_noise_factor,
-    clock_transition_matrix,
-)
+from nodes.astro.clock import clock_noise_covariance, clock_noise_factor, clock_transition_matrix
+from nodes.roles.truth_world.uso_clock import TABLE5_CASES, UsoClockParams, UsoTruthClock
 
 
 @pytest.mark.parametrize("case", sorted(TABLE5_CASES))

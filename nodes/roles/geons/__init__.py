@@ -14,7 +14,8 @@ Every call returns ``GeonsOutput`` records (see ``outputs``) in time order.
 """
 
 from nodes.roles.geons.config import GeonsConfig
-from nodes.roles.geons.filter import ACCEL_AVERAGE_S, GeonsFilter, LateAccelerationError
+from nodes.roles.geons.estimator import ACCEL_AVERAGE_S, LateAccelerationError
+from nodes.roles.geons.filter import GeonsFilter
 from nodes.roles.geons.init import RNG_COMPONENT, initial_covariance, perturbed_initial_state
 from nodes.roles.geons.outputs import GeonsOutput
 from nodes.roles.geons.state import NAV9, StateLayout

@@ -6,22 +6,12 @@ Defaults are the seed's figures where it gives them; the tuning values it leaves
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+from nodes.config import parameters, require
 
-def _number(value: Any) -> Any:
-    """Ints as floats, and numeric strings as floats (PyYAML reads ``1e-14``, without a dot, as a
-    string); anything else is left for the field checks to report."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            return value
-    return value
+_POSITIVE = ("step_s", "sigma_pseudorange_m", "edit_ratio")  # and every init_sigma_*
 
 
 @dataclass(frozen=True)
@@ -68,31 +58,18 @@ class GeonsConfig:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "use_receiver_sigma":
-                if not isinstance(value, bool):
-                    raise ValueError(f"geons config: field {f.name}: expected true/false, got {value!r}")
-                continue
-            if value is None and f.name == "maneuver_accel_sigma_m_per_s2":
-                continue
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"geons config: field {f.name}: expected a finite number, got {value!r}")
-            positive = f.name in ("step_s", "sigma_pseudorange_m", "edit_ratio") or f.name.startswith(
-                "init_sigma_"
-            )
-            if positive and value <= 0:
-                raise ValueError(f"geons config: field {f.name}: must be > 0, got {value!r}")
-            if not positive and not f.name.startswith("init_clock_") and value < 0:
-                raise ValueError(f"geons config: field {f.name}: must be >= 0, got {value!r}")
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                continue  # the flags and the optional sigma (None) have no sign to check
+            if f.name in _POSITIVE or f.name.startswith("init_sigma_"):
+                require(value > 0, f.name, value, "> 0")
+            elif not f.name.startswith("init_clock_"):
+                require(value >= 0, f.name, value, ">= 0")
 
     @classmethod
     def from_dict(cls, d: dict[str, Any] | None) -> GeonsConfig:
-        """Build from a scenario mapping; unknown keys are an error (a typo must not be ignored)."""
-        d = dict(d or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"geons config: unknown field(s) {unknown}; known fields: {sorted(known)}")
-        return cls(**{k: _number(v) for k, v in d.items()})
+        """Build from a scenario mapping, each field checked against its annotation (``nodes.config``):
+        unknown keys are an error (a typo must not be ignored), and numbers are YAML numbers."""
+        return parameters(cls, d, "geons")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -18,14 +18,15 @@ from msgs_py.records import Diagnostic, Estimate, Residuals
 from nodes.astro.propagators import OnboardDynamics
 from nodes.rng import component_rng
 from nodes.roles.geons.config import GeonsConfig
-from nodes.roles.geons.filter import ACCEL_AVERAGE_S, GeonsFilter
+from nodes.roles.geons.estimator import ACCEL_AVERAGE_S, Estimator, estimator_class
 from nodes.roles.geons.init import RNG_COMPONENT, perturbed_initial_state
 from nodes.roles.geons.outputs import GeonsOutput
 
 
-def build_filter(scenario, spacecraft: str, seed: int) -> GeonsFilter:
-    """The onboard filter of one spacecraft, initialised by perturbing the scenario's truth at t = 0
-    by Table 3's 1-sigma (position/velocity) and Table 4's GEONS clock values."""
+def build_estimator(scenario, spacecraft: str, seed: int) -> Estimator:
+    """The scenario's onboard estimator (``onboard.estimator``, GEONS by default) of one spacecraft,
+    initialised by perturbing the scenario's truth at t = 0 by Table 3's 1-sigma (position/velocity)
+    and Table 4's GEONS clock values."""
     sc = scenario.spacecraft_named(spacecraft)
     config: GeonsConfig = scenario.model_params(spacecraft, "geons")
     clock = scenario.model_params(spacecraft, "uso_clock")
@@ -34,14 +35,14 @@ def build_filter(scenario, spacecraft: str, seed: int) -> GeonsFilter:
         truth, config, component_rng(seed, spacecraft, RNG_COMPONENT), clock_from_table4=True
     )
     dynamics = OnboardDynamics(scenario.onboard_force_model, sc.onboard_properties, scenario.epoch)
-    return GeonsFilter(config, dynamics, x0, P0, 0.0)
+    return estimator_class(scenario.estimator)(config, dynamics, x0, P0, 0.0)
 
 
 class GeonsModel:
     role = "geons"
 
     def __init__(self, scenario, spacecraft: str, seed: int) -> None:
-        self.filter = build_filter(scenario, spacecraft, seed)
+        self.filter = build_estimator(scenario, spacecraft, seed)
         self.name = node_name(self.role, spacecraft)
         self.end = scenario.duration_s
         self.last_event_t = -math.inf
@@ -65,21 +66,16 @@ class GeonsModel:
     def _records(self, outputs: list[GeonsOutput]) -> list[tuple[str, Any]]:
         """The records of the filter's outputs; its counters are read as they stand after the call that
         made them, so they do not depend on how the inputs were batched."""
-        f, records = self.filter, []
+        records = []
         for out in outputs:
             est = Estimate(out.t, out.state, out.covariance, out.n_used, out.n_edited)
             records += [(GEONS_STATE.name, est), (GEONS_ODOM.name, est)]
             if out.kind == "measurement":
                 records.append((GEONS_RESIDUALS.name, Residuals(out.t, out.residuals)))
                 if out.n_edited or out.n_rejected:
-                    values = {
-                        "sets": f.n_sets,
-                        "used": f.n_used,
-                        "edited": f.n_edited,
-                        "rejected": f.n_rejected,
-                    }
+                    level = 1 if out.n_edited else 0
                     diagnostic = Diagnostic(
-                        out.t, self.name, 1 if out.n_edited else 0, "measurements edited", values
+                        out.t, self.name, level, "measurements edited", self.filter.counters()
                     )
                     records.append((DIAGNOSTICS.name, diagnostic))
         return records

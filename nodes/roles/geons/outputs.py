@@ -25,12 +25,3 @@ class GeonsOutput:
     n_used: int = 0
     n_edited: int = 0  # residual-ratio edits
     n_rejected: int = 0  # low ray path or invalid input
-
-    def fields(self) -> dict[str, float]:
-        """Flat fields for geons/state: the state by name, then cov_i_j (i <= j, state indices)."""
-        out = {"t": self.t, **{name: float(v) for name, v in zip(self.names, self.state, strict=True)}}
-        n = len(self.names)
-        for i in range(n):
-            for j in range(i, n):
-                out[f"cov_{i}_{j}"] = float(self.covariance[i, j])
-        return out

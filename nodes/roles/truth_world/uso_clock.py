@@ -1,7 +1,8 @@
-"""USO clock model, seed 000 eqs. 1-8 (three-state clock: bias s, drift s/s, drift rate s/s^2).
+"""The true USO clock, seed 000 eqs. 1-8 (three-state clock: bias s, drift s/s, drift rate s/s^2): its
+parameters (Table 4, the Table 5 cases), the aging and umbra-event terms and the random realisation.
 
-The transition matrix and process-noise covariance here are shared by the truth clock and the onboard
-estimator so that both use the same algebra.
+The clock's algebra (transition, process noise) is ``nodes.astro.clock``, which the onboard estimator
+uses too.
 """
 
 from __future__ import annotations
@@ -13,44 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from nodes.astro.clock import clock_noise_factor, q_from_allan
 from nodes.config import require, with_case
-
-
-def clock_transition_matrix(dt: float) -> np.ndarray:
-    """Eq. 4's 3x3 state transition over ``dt`` seconds for [bias, drift, drift rate]."""
-    return np.array([[1.0, dt, 0.5 * dt * dt], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
-
-
-def clock_noise_covariance(q1: float, q2: float, q3: float, dt: float) -> np.ndarray:
-    """Eq. 6: discrete process-noise covariance over ``dt`` s from the variance rates q1 [s^2/s],
-    q2 [s^2/s^3], q3 [s^2/s^5] (frequency white noise, random walk, random run)."""
-    return np.array(
-        [
-            [q1 * dt + q2 * dt**3 / 3 + q3 * dt**5 / 20, q2 * dt**2 / 2 + q3 * dt**4 / 8, q3 * dt**3 / 6],
-            [q2 * dt**2 / 2 + q3 * dt**4 / 8, q2 * dt + q3 * dt**3 / 3, q3 * dt**2 / 2],
-            [q3 * dt**3 / 6, q3 * dt**2 / 2, q3 * dt],
-        ]
-    )
-
-
-def q_from_allan(h0: float, h_minus2: float) -> tuple[float, float]:
-    """Eq. 8: process-noise variance rates q1 = h0/2, q2 = 2 pi^2 h-2 from the Allan-variance coefficients."""
-    return h0 / 2.0, 2.0 * math.pi**2 * h_minus2
-
-
-def clock_noise_factor(q1: float, q2: float, q3: float, dt: float) -> np.ndarray:
-    """Eq. 7: the upper-triangular Q with Q Q^T = eq. 6's covariance (same units and arguments)."""
-    a = math.sqrt(q1 * dt + q2 * dt**3 / 12 + q3 * dt**5 / 720)
-    b = math.sqrt(q2 * dt + q3 * dt**3 / 12)
-    c = math.sqrt(q3 * dt)
-    return np.array([[a, b * dt / 2, c * dt * dt / 6], [0.0, b, c * dt / 2], [0.0, 0.0, c]])
-
-
-def b3_from_temperature(f1_per_c: float, delta_c: float, period_s: float) -> float:
-    """Eq. 3: umbra-event amplitude b3 [s/s^2] from the fractional-frequency sensitivity f1 [1/degC],
-    the temperature swing delta_c [degC] and the event period P [s]."""
-    return 2.0 * math.pi / period_s * f1_per_c * delta_c / 2.0
-
 
 TABLE5_CASES = {  # seed 000, Table 5: case -> (h0, h-2, q3, b1, b3)
     "baseline": (2.4e-22, 8e-28, 1e-38, 5e-9, 2e-15),
