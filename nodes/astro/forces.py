@@ -22,13 +22,13 @@ import numpy as np
 from nodes.astro import atmosphere, srp
 from nodes.astro.constants import EARTH_SHADOW_RADIUS, GM_MOON, GM_SUN, MU_EARTH, OMEGA_EARTH
 from nodes.astro.ephemeris import SOURCES, SunMoonTable, third_body_terms
+from nodes.astro.gravity import FIELDS, SHIPPED_DEGREE, GravityField
 
 if TYPE_CHECKING:
     from nodes.astro.spacecraft import SpacecraftProperties
     from nodes.astro.time import Epoch
 
 THIRD_BODIES = ("sun", "moon")
-SHIPPED_DEGREE = 21  # nodes/astro/data/jgm2_21.txt
 _GM = {"sun": GM_SUN, "moon": GM_MOON}
 # Drag is evaluated only below 3000 km altitude: above it both density models give < 1e-18 kg/m^3,
 # i.e. a drag acceleration < 1e-15 m/s^2 for MMS.
@@ -40,7 +40,8 @@ _EYE3 = np.eye(3)
 
 @dataclass(frozen=True)
 class ForceModelConfig:
-    """What a force model includes. ``gravity_degree = 0`` is a point-mass Earth."""
+    """What a force model includes. ``gravity_degree = 0`` is a point-mass Earth; ``gravity_model``
+    names a shipped field (``nodes.astro.gravity.FIELDS``: "jgm2", "jgm3")."""
 
     gravity_degree: int = 21
     gravity_order: int = 21
@@ -49,12 +50,17 @@ class ForceModelConfig:
     drag: str | None = "exponential"
     srp: bool = True
     shadow: bool = True
+    gravity_model: str = "jgm2"
 
     def __post_init__(self) -> None:
         if not (isinstance(self.gravity_degree, int) and 0 <= self.gravity_degree <= SHIPPED_DEGREE):
             raise ValueError(
-                f"ForceModelConfig: gravity_degree must be an integer 0..{SHIPPED_DEGREE} (the shipped JGM-2 "
-                f"field), got {self.gravity_degree!r}"
+                f"ForceModelConfig: gravity_degree must be an integer 0..{SHIPPED_DEGREE} (the shipped "
+                f"fields), got {self.gravity_degree!r}"
+            )
+        if self.gravity_model not in FIELDS:
+            raise ValueError(
+                f"ForceModelConfig: gravity_model must be one of {tuple(FIELDS)}, got {self.gravity_model!r}"
             )
         if not (isinstance(self.gravity_order, int) and 0 <= self.gravity_order <= self.gravity_degree):
             raise ValueError(
@@ -117,9 +123,9 @@ class ForceModel:
         self.config, self.epoch = config, epoch
         self._field = None
         if config.gravity_degree >= 2:
-            from nodes.astro.gravity import GravityField
-
-            self._field = GravityField(config.gravity_degree, config.gravity_order)
+            self._field = GravityField(
+                config.gravity_degree, config.gravity_order, model=config.gravity_model
+            )
         build = (
             (lambda lo, hi: earth_rotation)
             if earth_rotation

@@ -22,7 +22,8 @@ The H_nm themselves come from one of two evaluators giving the same numbers:
   Chebyshev basis T_k(u) = Re[((z + i sqrt(x^2 + y^2))/r)^k] (coefficients fitted once, exactly, at
   Chebyshev nodes). No per-degree Python loop: a 21x21 acceleration costs ~9 us at one position, ~5 us
   per position in batches (tests/benchmarks/bench_gravity.py). Rounding error is ~1e-11 of a normalized
-  Legendre function at degree 23, i.e. ~1e-19 of the central acceleration;
+  Legendre function at degree 23, i.e. ~1e-19 of the central acceleration; a 30x30 gradient (degree 32)
+  agrees with the recursion to ~1e-11 of the harmonic part (tests/astro/test_gravity.py);
 - otherwise the standard forward column recursion in n (stable; checked to degree 70 against the
   textbook evaluation with the full JGM-2 file). Degree is capped at ``RECURSION_MAX_DEGREE`` because the
   normalization factors sqrt((n-m)!/(n+m)!) underflow in double beyond n + m ~ 170.
@@ -37,9 +38,14 @@ from pathlib import Path
 
 import numpy as np
 
-POLYNOMIAL_MAX_DEGREE = 30
+POLYNOMIAL_MAX_DEGREE = 32
 RECURSION_MAX_DEGREE = 80
-DEFAULT_FIELD = "data/jgm2_21.txt"
+# Shipped fields (degree and order 30 of the 70x70 files): name -> package file. JGM-2 is the model of
+# both seeds; JGM-3 is its published successor, whose difference from JGM-2 the ground OD analysis
+# uses as a gravity-field error.
+FIELDS = {"jgm2": "data/jgm2_30.txt", "jgm3": "data/jgm3_30.txt"}
+SHIPPED_DEGREE = 30
+DEFAULT_MODEL = "jgm2"
 SMALL_BATCH = 4  # up to this many positions, the scalar path per position beats the batch path
 _SYMMETRIC = np.array([3, 4, 5, 4, 6, 7, 5, 7, 8])  # outputs a_x a_y a_z, then xx xy xz yy yz zz -> 3x3
 _ROWS = np.concatenate([[0, 1, 2], _SYMMETRIC])  # the same outputs as the 4 x 3 stack [a; da/dr]
@@ -59,13 +65,19 @@ class GravityCoefficients:
         return self.c.shape[0] - 1
 
 
-def load_coefficients(path: str | Path | None = None, degree: int = 21) -> GravityCoefficients:
-    """Read a field up to ``degree``: navloop's text format (``data/jgm2_21.txt``) or a GMAT ``.cof`` file.
+def load_coefficients(
+    path: str | Path | None = None, degree: int = 21, model: str = DEFAULT_MODEL
+) -> GravityCoefficients:
+    """Read a field up to ``degree``: a file in navloop's text format (``data/jgm2_30.txt``) or GMAT's
+    ``.cof`` format, or without ``path`` the shipped field called ``model`` (a key of ``FIELDS``).
 
     C00 = 1 is set here (the files list n >= 2). Raises ValueError if the file lacks the degree.
     """
     if path is None:
-        text, name = resources.files("nodes.astro").joinpath(DEFAULT_FIELD).read_text(), DEFAULT_FIELD
+        if model not in FIELDS:
+            raise ValueError(f"gravity model {model!r}: expected one of {', '.join(FIELDS)}")
+        name = FIELDS[model]
+        text = resources.files("nodes.astro").joinpath(name).read_text()
     else:
         text, name = Path(path).read_text(), str(path)
     mu = radius = None
@@ -213,8 +225,9 @@ def _chebyshev_coefficients(n: np.ndarray, m: np.ndarray, nmax: int) -> np.ndarr
 class GravityField:
     """Spherical-harmonic field truncated at ``degree`` x ``order``, positions and results Earth-fixed (SI).
 
-    ``path``: a coefficient file (navloop text or GMAT .cof); default the shipped JGM-2 (degree <= 21).
-    Degree 0 is the point mass. ``accel`` and ``potential`` include the central term.
+    ``path``: a coefficient file (navloop text or GMAT .cof); default the shipped field ``model``
+    (``FIELDS``: JGM-2 or JGM-3, degree <= 30). Degree 0 is the point mass. ``accel`` and
+    ``potential`` include the central term.
     """
 
     def __init__(
@@ -223,12 +236,13 @@ class GravityField:
         order: int,
         path: str | Path | None = None,
         coefficients: GravityCoefficients | None = None,
+        model: str = DEFAULT_MODEL,
     ) -> None:
         if not (isinstance(degree, int) and 0 <= degree <= RECURSION_MAX_DEGREE):
             raise ValueError(f"gravity degree {degree!r}: expected an integer in 0..{RECURSION_MAX_DEGREE}")
         if not (isinstance(order, int) and 0 <= order <= degree):
             raise ValueError(f"gravity order {order!r}: expected an integer in 0..degree ({degree})")
-        coef = coefficients or load_coefficients(path, degree)
+        coef = coefficients or load_coefficients(path, degree, model)
         if coef.degree < degree:
             raise ValueError(f"gravity degree {degree}: the coefficients stop at {coef.degree}")
         self.degree, self.order = degree, order

@@ -10,6 +10,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", default="lincov_out", help="output directory (default: %(default)s)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG plots")
     parser.add_argument("--case", action="append", help="run only this case (repeatable)")
+    parser.add_argument("--no-variants", action="store_true", help="skip the scenario's variants")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -17,22 +18,27 @@ def run(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
-    from nodes.cli import UserError
     from nodes.ground import report, scenario, study
 
-    try:
-        scen = scenario.load(args.scenario)
-        if args.case:
-            unknown = sorted(set(args.case) - {c.name for c in scen.cases})
-            if unknown:
-                raise scenario.ScenarioError(
-                    f"file {scen.path}: --case {unknown[0]!r}: no such case (have {', '.join(c.name for c in scen.cases)})"
-                )
-            scen = dataclasses.replace(scen, cases=tuple(c for c in scen.cases if c.name in args.case))
-        t0 = time.perf_counter()
-        result = study.run_study(scen, progress=lambda m: print(f"[{time.perf_counter() - t0:6.1f} s] {m}"))
-    except scenario.ScenarioError as exc:
-        raise UserError(str(exc)) from None
+    scen = scenario.load(args.scenario)
+    if args.case:
+        unknown = sorted(set(args.case) - {c.name for c in scen.cases})
+        if unknown:
+            raise scenario.ScenarioError(
+                f"{scen.path}: --case: {unknown[0]!r}: no such case (have {', '.join(c.name for c in scen.cases)})"
+            )
+        variants = tuple(
+            dataclasses.replace(
+                v, cases=tuple(set(v.cases) & set(args.case)), scenario=v.scenario.only(args.case)
+            )
+            for v in scen.variants
+            if set(v.cases) & set(args.case)
+        )
+        scen = dataclasses.replace(scen.only(args.case), variants=variants)
+    t0 = time.perf_counter()
+    result = study.run_study(
+        scen, lambda m: print(f"[{time.perf_counter() - t0:6.1f} s] {m}"), variants=not args.no_variants
+    )
     files = report.write_all(result, Path(args.out), not args.no_plots)
     print(f"wrote {len(files)} files to {args.out} in {time.perf_counter() - t0:.1f} s")
     return 0

@@ -79,7 +79,10 @@ class BatchSolution:
         zero = np.zeros((len(k), 6))
         extra = [psi[:, :, idx[n]] if n in idx else zero for n in self.solve_names[6:]]
         f = np.concatenate([phi, *(e[:, :, None] for e in extra)], axis=2)
-        psi_c = np.stack([psi[:, :, idx[c.name]] if c.name in idx else zero for c in self.consider], axis=2)
+        psi_c = np.zeros((len(k), 6, len(self.consider)))
+        for j, c in enumerate(self.consider):
+            if c.name in idx:
+                psi_c[:, :, j] = psi[:, :, idx[c.name]]
         return f, psi_c
 
     def p_noise(self, k: np.ndarray | None = None) -> np.ndarray:
@@ -126,7 +129,9 @@ def batch_lincov(
         if n not in arc.dyn_names:
             a[:, 6 + j] = meas.hc.get(n, 0.0)
     c_dyn = (hx @ psi_c)[:, 0, :]
-    c_meas = np.stack([meas.hc.get(c.name, np.zeros(meas.m)) for c in consider], axis=1)
+    c_meas = np.zeros((meas.m, len(consider)))
+    for j, c in enumerate(consider):
+        c_meas[:, j] = meas.hc.get(c.name, 0.0)
     w = 1.0 / meas.sigma_weight**2
     pbar_inv = np.diag(1.0 / np.asarray(apriori_sigma, float) ** 2)
     info = a.T @ (w[:, None] * a) + pbar_inv

@@ -12,6 +12,82 @@ from nodes.ground.relative import rss
 from nodes.ground.study import HOUR, Study
 
 TOP = 6  # contributors listed per case
+# seed figure -> (our averaged figure, factor to the seed's unit, description)
+SEED_FIGURES = {
+    "maneuver_planning_mmps": ("avg_maneuver_planning_vel_mps", 1e3, "maneuver planning, vel @ execution (mm/s)"),
+    "thruster_calibration_mmps": ("avg_thruster_calibration_vel_mps", 1e3, "thruster calibration, vel @ apogee (mm/s)"),
+    "relative_pos_m": ("relative_pos_at_planning_m", 1.0, "relative position @ planning (m)"),
+    "relative_vel_mmps": ("relative_vel_at_planning_mps", 1e3, "relative velocity @ planning (mm/s)"),
+    "acquisition_bound_m": ("avg_max_pos_prediction_24h_m", 1.0, "max position over the 24-h prediction (m, seed: bound)"),
+}  # fmt: skip
+GAP = 2.0  # a figure off by more than this factor is flagged
+
+
+def seed_rows(study: Study) -> list[dict]:
+    """Every seed figure of the scenario next to ours: case, figure, ours, seed, ratio, flag."""
+    rows = []
+    for res in study.cases:
+        seed = study.scenario.seed_comparison.get(res.case.name, {})
+        for key, (ours_key, scale, label) in SEED_FIGURES.items():
+            if key not in seed or ours_key not in res.figures:
+                continue
+            ours, theirs = res.figures[ours_key] * scale, seed[key]
+            ratio = ours / theirs
+            bound = key == "acquisition_bound_m"
+            gap = (ratio > GAP) if bound else (ratio > GAP or ratio < 1.0 / GAP)
+            rows.append({"case": res.case.name, "figure": key, "label": label, "ours": ours, "seed": theirs,
+                         "ratio": ratio, "beyond_factor_2": bool(gap)})  # fmt: skip
+    return rows
+
+
+def _settings(study: Study) -> list[str]:
+    """The modelling settings in force, scenario-wide and per case where they differ from the defaults."""
+    scen, d = study.scenario, study.scenario.dynamics
+    grav = f"{d.gravity_model.upper()} {d.gravity_degree}x{d.gravity_order}"
+    err = (
+        "none"
+        if d.error_model is None
+        else f"{d.error_model.upper()} - {d.gravity_model.upper()} to degree {d.error_degree}, 3-sigma 300 %"
+    )
+    drag = "off" if d.drag is None else f"{d.drag}, C_D {d.cd:g}, {d.drag_area_m2:g} m^2"
+    srp_txt = (
+        "off" if not d.srp else f"C_R {d.cr:g}, {d.srp_area_m2:g} m^2, shadow {'on' if d.shadow else 'off'}"
+    )
+    L = [
+        f"- Dynamics: {grav}; third bodies {', '.join(d.third_bodies) or 'none'} ({d.ephemeris}); drag {drag}; "
+        f"SRP {srp_txt}; mass {d.mass_kg:g} kg; gravity-field error (POTERROR) {err}.",
+        f"- Measurements every {scen.data_interval_s:g} s, light time {'on' if scen.light_time else 'off'}; "
+        f"a priori 1-sigma {scen.apriori_pos_m:g} m, {scen.apriori_vel_mps:g} m/s; "
+        f"noise {_sigmas_text(scen.noise) or 'Table A-3'}; weights "
+        f"{'= noise' if scen.weights == 'noise' else _sigmas_text(scen.weights) or 'Table A-3'}.",
+    ]
+    for res in study.cases:
+        c, bits = res.case, []
+        if c.weights is not None:
+            bits.append("weights " + ("= noise" if c.weights == "noise" else _sigmas_text(c.weights)))
+        if c.noise:
+            bits.append("noise " + _sigmas_text(c.noise))
+        if c.consider:
+            bits.append(
+                "consider "
+                + ", ".join(
+                    f"{k} {'off' if v == 0 else f'x{v:g}'}" for k, v in c.consider.items() if v != 1.0
+                )
+            )
+        if c.tracking is not None:
+            t = c.tracking
+            bits.append(f"tracking: DSN {list(t.dsn_contacts_per_rev)} per rev, {t.contact_min:g}-min contacts, "
+                        f"{t.budget_h_per_6h:g} h per 6 h, relays {', '.join(t.relays) or 'none'}")  # fmt: skip
+        if bits:
+            L.append(f"- Case {c.name}: " + "; ".join(bits) + ".")
+    return L
+
+
+def _sigmas_text(spec) -> str:
+    units = {"range": "m", "rate": "m/s"}
+    return "; ".join(
+        f"{who} " + ", ".join(f"{t} {v:g} {units[t]}" for t, v in vals.items()) for who, vals in spec.items()
+    )
 
 
 def _contributors(sol, k: int, block: slice) -> list[tuple[str, float]]:
@@ -52,6 +128,15 @@ def to_json(study: Study) -> dict:
             {"name": p.name, "sigma_3": 3 * p.sigma, "correlated": p.correlated} for p in study.params
         ],
         "cases": [],
+        "seed_comparison": seed_rows(study),
+        "variants": [
+            {
+                "name": v.name,
+                "label": v.label,
+                "cases": [{"name": r.case.name, "figures": r.figures} for r in vs.cases],
+            }
+            for v, vs in study.variants
+        ],
     }
     for res in study.cases:
         c = res.case
@@ -104,12 +189,16 @@ def to_json(study: Study) -> dict:
 def to_markdown(study: Study) -> str:
     ref, scen = study.ref, study.scenario
     seed = scen.seed_comparison
-    L = [f"# Ground OD lincov: {scen.name}", "", scen.description.strip(), ""]
+    L = [f"# Ground OD lincov: {scen.name}", ""] + (
+        [scen.description.strip(), ""] if scen.description.strip() else []
+    )
     L += [
         f"Epoch {scen.epoch_utc} UTC; period {ref.period_s / HOUR:.2f} h; planning at {ref.t_plan / HOUR:.2f} h, "
         f"maneuver execution (apogee {scen.maneuver.apogee}, {scen.maneuver.delta_v_mps} m/s, "
         f"{ref.burn.duration_s:.0f}-s burn) at {ref.t_exec / HOUR:.2f} h after the epoch. "
         "All uncertainties 3-sigma (Table A-2 inputs are 3-sigma; Table A-3 noise/weights taken as 1-sigma).",
+        "",
+        *_settings(study),
         "",
         "## Performance vs requirements (averaged over the spacecraft; seed values in brackets)",
         "",
@@ -162,6 +251,8 @@ def to_markdown(study: Study) -> str:
         L.append(
             f"| {res.case.name} | {pos} | {vel} | {_fmt(f.get('relative_max_pos_prediction_m'), 1, 1)} | {horizon} |"
         )
+    L += _seed_section(study)
+    L += _variant_section(study)
     L += ["", "## Maximum position error (RSS + noise) per spacecraft (m)", ""]
     preds = [f"{h:g}h" for h in scen.predictions_h]
     L.append(
@@ -198,6 +289,56 @@ def to_markdown(study: Study) -> str:
     L += ["- `history_<case>.png`: MMS1 position and velocity error with the major contributors"]
     L += ["- `relative_<case>.png`: relative position error of each spacecraft w.r.t. MMS1", ""]
     return "\n".join(L)
+
+
+def _seed_section(study: Study) -> list[str]:
+    rows = seed_rows(study)
+    if not rows:
+        return []
+    L = [
+        "",
+        "## Against the seed",
+        "",
+        "| case | figure | ours | seed | ours / seed | |",
+        "|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        flag = f"beyond x{GAP:g}" if r["beyond_factor_2"] else ""
+        L.append(
+            f"| {r['case']} | {r['label']} | {r['ours']:.2f} | {r['seed']:g} | {r['ratio']:.2f} | {flag} |"
+        )
+    notes = [(n, e["note"]) for n, e in study.scenario.seed_comparison.items() if "note" in e]
+    if notes:
+        L += ["", "Why the figures differ (the variants they cite are below):", ""]
+        L += [f"- **{n}**: {text}" for n, text in notes]
+    return L
+
+
+VARIANT_FIGURES = (
+    ("avg_maneuver_planning_vel_mps", 1e3, "planning (mm/s)"),
+    ("avg_thruster_calibration_vel_mps", 1e3, "thruster cal. (mm/s)"),
+    ("relative_pos_at_planning_m", 1.0, "relative pos. (m)"),
+    ("relative_vel_at_planning_mps", 1e3, "relative vel. (mm/s)"),
+)
+
+
+def _variant_section(study: Study) -> list[str]:
+    """Cases whose settings differ from another case's (``label`` mentions the base case) and the
+    scenario's variants, each figure as variant [baseline]."""
+    if not study.variants:
+        return []
+    base = {r.case.name: r.figures for r in study.cases}
+    head = " | ".join(lbl for _, _, lbl in VARIANT_FIGURES)
+    L = ["", "## Variants: sensitivity to the assumptions (variant [baseline])", ""]
+    L += [f"| variant | case | {head} |", "|---|---|" + "---|" * len(VARIANT_FIGURES)]
+    for v, vs in study.variants:
+        for res in vs.cases:
+            cols = []
+            for key, scale, _ in VARIANT_FIGURES:
+                got, ref = res.figures.get(key), base.get(res.case.name, {}).get(key)
+                cols.append(f"{_fmt(got, scale, 2)} [{_fmt(ref, scale, 2)}]")
+            L.append(f"| {v.name}: {v.label} | {res.case.name} | " + " | ".join(cols) + " |")
+    return L
 
 
 def plots(study: Study, out: Path) -> list[Path]:

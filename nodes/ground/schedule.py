@@ -77,6 +77,7 @@ class _Book:
         self.contacts: list[Contact] = []
         self._free: dict[str, np.ndarray] = {}
         self._window: dict[str, np.ndarray] = {}  # sc -> tracked grid steps in [t_j, t_j + window)
+        self._occupied: dict[str, np.ndarray] = {}  # sc -> 1 on the grid steps it is tracked
 
     def free(self, name: str) -> np.ndarray:
         return self._free.setdefault(name, np.ones(self.t.size, bool))
@@ -87,12 +88,11 @@ class _Book:
         # tracker: keep the hand-over gap on both sides; spacecraft: just no overlap
         self.free(c.tracker)[(t > c.start - r.contact_s - r.handover_s) & (t < c.end + r.handover_s)] = False
         self.free("sc:" + c.spacecraft)[(t > c.start - r.contact_s) & (t < c.end)] = False
-        occ = np.zeros(t.size)
-        for x in self.contacts:
-            if x.spacecraft == c.spacecraft:
-                occ[(t >= x.start - 1e-9) & (t < x.end - 1e-9)] = 1.0
+        occ = self._occupied.setdefault(c.spacecraft, np.zeros(t.size))
+        occ[(t >= c.start - 1e-9) & (t < c.end - 1e-9)] = 1.0
         w = round(r.budget_window_s / self.dt)
-        self._window[c.spacecraft] = np.convolve(occ, np.ones(w))[w - 1 :]
+        total = np.concatenate([[0.0], np.cumsum(occ)])  # whole numbers: the differences are exact
+        self._window[c.spacecraft] = total[np.minimum(np.arange(t.size) + w, t.size)] - total[:-1]
 
     def earliest(
         self, can_start: np.ndarray, sc: str, tracker: str, t_from: float, t_to: float

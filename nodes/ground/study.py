@@ -20,11 +20,11 @@ from nodes.astro.frames import EarthRotation, rotation_eme2000_to_rtn, rotation_
 from nodes.astro.maneuvers import FiniteBurn
 from nodes.astro.time import Epoch
 from nodes.ground import errors, schedule
-from nodes.ground.dynamics import DYNAMIC_NAMES, GroundDynamics, table_a1
+from nodes.ground.dynamics import GroundDynamics
 from nodes.ground.lincov import Arc, BatchSolution, Parameter, batch_lincov
-from nodes.ground.measurements import Measurements, contact_measurements, stack
+from nodes.ground.measurements import Measurements, contact_measurements, stack, weighted
 from nodes.ground.relative import relative_covariance, rss
-from nodes.ground.scenario import Case, Orbit, Scenario, ScenarioError
+from nodes.ground.scenario import Case, Orbit, Scenario, ScenarioError, Tracking, Variant
 from nodes.ground.tdrs import RELAYS
 from nodes.ground.variational import interpolate_arc, propagate_arc
 from nodes.ground.visibility import TrackerGeometry, build_trackers, windows
@@ -80,7 +80,6 @@ class Reference:
 
 def build_reference(scen: Scenario) -> Reference:
     epoch = Epoch.from_iso(scen.epoch_utc, "UTC")
-    cfg, props = table_a1(scen.gravity_degree)
     x0, a, e = orbit_state(scen.orbit)
     period = 2 * math.pi * math.sqrt(a**3 / MU_EARTH)
     t_exec = kepler_time_of_apogee(scen.orbit, a, e, scen.maneuver.apogee)
@@ -88,10 +87,10 @@ def build_reference(scen: Scenario) -> Reference:
     longest = max(c.arc_h for c in scen.cases) * HOUR
     if t_plan - longest < 0:
         raise ScenarioError(
-            f"file {scen.path}: field cases: the longest arc ({longest / HOUR:g} h) starts before the epoch "
+            f"{scen.path}: cases: {longest / HOUR:g}: the longest arc (h) starts before the epoch "
             f"(planning time is {t_plan / HOUR:.2f} h after it); move the epoch or the maneuver apogee"
         )
-    dur = scen.maneuver.delta_v_mps * props.mass_kg / scen.maneuver.thrust_n
+    dur = scen.maneuver.delta_v_mps * scen.dynamics.mass_kg / scen.maneuver.thrust_n
     burn = FiniteBurn(t_exec - dur / 2, dur, scen.maneuver.thrust_n, 220.0, np.array([1.0, 0, 0]), "vnb")
     dt = scen.data_interval_s
     t_first = math.floor((t_plan - longest) / dt) * dt
@@ -99,8 +98,8 @@ def build_reference(scen: Scenario) -> Reference:
     t_fine = np.arange(t_first, t_last + 0.5 * dt, dt)
     h = scen.step_s
     t_coarse = np.arange(0.0, t_last + 4 * h, h)
-    dyn = GroundDynamics(cfg, props, epoch, burn)
-    coarse = propagate_arc(dyn.step, dyn.accel_partials, t_coarse, x0, DYNAMIC_NAMES)
+    dyn = GroundDynamics(scen.dynamics, epoch, burn)
+    coarse = propagate_arc(dyn.step, dyn.accel_partials, t_coarse, x0, dyn.names)
     arc = interpolate_arc(coarse, t_fine)
     rot = np.swapaxes(EarthRotation(epoch, (t_first, t_last)).matrix(t_fine), 1, 2)
     names = [*scen.tracking.dsn_stations, *scen.tracking.relays]
@@ -128,8 +127,8 @@ def build_reference(scen: Scenario) -> Reference:
 
 
 def error_sources(scen: Scenario) -> list[Parameter]:
-    """Every Table A-2 error source of the scenario's trackers and dynamics."""
-    out = errors.dynamic_parameters([])
+    """Every Table A-2 error source of the scenario's trackers and dynamics, at the table's values."""
+    out = errors.dynamic_parameters(scen.dynamics.parameter_names())
     for name in scen.tracking.dsn_stations:
         out += errors.site_parameters(name, "dsn", None)
     for name in scen.tracking.relays:
@@ -139,11 +138,17 @@ def error_sources(scen: Scenario) -> list[Parameter]:
 
 def apriori_sigmas(scen: Scenario, solve_for: tuple[str, ...]) -> np.ndarray:
     """A priori 1-sigma of the solve-for vector: state, then the extra parameters (dynamic ones at the
-    seed's 500 %, measurement ones at their Table A-2/A-3 uncertainty)."""
-    known = {p.name: p.sigma for p in error_sources(scen)}
-    extra = [errors.SOLVE_FOR_APRIORI_3SIGMA[n] / 3.0 if n in errors.SOLVE_FOR_APRIORI_3SIGMA else known[n]
-             for n in solve_for]  # fmt: skip
+    seed's 500 % or their Table A-2 value, measurement ones at their Table A-2/A-3 uncertainty)."""
+    known = {p.name: p for p in error_sources(scen)}
+    extra = [errors.apriori_sigma(known[n]) for n in solve_for]
     return np.array([scen.apriori_pos_m] * 3 + [scen.apriori_vel_mps] * 3 + extra)
+
+
+def case_sigmas(scen: Scenario, case: Case, tracker: str, kind: str) -> tuple[dict, dict]:
+    """(noise, weight) 1-sigma per measurement type for one tracker in one case."""
+    noise = errors.link_sigmas(errors.TABLE_A3_NOISE, kind, tracker, [scen.noise, case.noise])
+    w = scen.weights if case.weights is None else case.weights
+    return noise, noise if w == "noise" else errors.link_sigmas(errors.TABLE_A3_WEIGHT, kind, tracker, [w])
 
 
 @dataclass
@@ -174,12 +179,12 @@ class Study:
     cases: list[CaseResult]
     windows: dict[str, list[tuple[float, float]]]
     params: list[Parameter]
+    variants: list[tuple[Variant, Study]] = field(default_factory=list)
 
 
-def _rules(scen: Scenario, use_sn: bool) -> schedule.ScheduleRules:
-    tr = scen.tracking
+def _rules(tr: Tracking) -> schedule.ScheduleRules:
     return schedule.ScheduleRules(
-        tr.contact_min * 60, tr.handover_min * 60, tr.dsn_contacts_per_rev, use_sn, tr.budget_h_per_6h * HOUR
+        tr.contact_min * 60, tr.handover_min * 60, tr.dsn_contacts_per_rev, True, tr.budget_h_per_6h * HOUR
     )
 
 
@@ -201,17 +206,19 @@ def _explicit(scen: Scenario, ref: Reference) -> list[schedule.Contact]:
     return sorted(out, key=lambda c: (c.start, c.spacecraft))
 
 
-def _schedule(scen: Scenario, ref: Reference, t0: float, extras=()) -> list[schedule.Contact]:
-    kinds = {n: g.kind for n, g in ref.trackers.items()}
-    vis = {sc: ref.visible for sc in scen.spacecraft}
+def _schedule(scen: Scenario, ref: Reference, t0: float, extras=(), tracking=None) -> list[schedule.Contact]:
+    tr = tracking or scen.tracking
+    kinds = {n: g.kind for n, g in ref.trackers.items() if n in (*tr.dsn_stations, *tr.relays)}
+    vis = {sc: {n: ref.visible[n] for n in kinds} for sc in scen.spacecraft}
     return schedule.build_schedule(
         ref.arc.t, vis, kinds, list(scen.spacecraft), (t0, ref.t_plan), ref.apogees, ref.period_s,
-        _rules(scen, True), tuple((e.tracker, t0 + e.after_h * HOUR) for e in extras),
+        _rules(tr), tuple((e.tracker, t0 + e.after_h * HOUR) for e in extras),
     )  # fmt: skip
 
 
-def run_study(scen: Scenario, progress=None) -> Study:
-    """Everything for one scenario file; ``progress(msg)`` is called between stages if given."""
+def run_study(scen: Scenario, progress=None, variants: bool = True) -> Study:
+    """Everything for one scenario file, its variants too (``variants``); ``progress(msg)`` is called
+    between stages if given."""
     say = progress or (lambda msg: None)
     ref = build_reference(scen)
     say(f"reference: {len(ref.arc.t)} points, period {ref.period_s / HOUR:.2f} h")
@@ -220,60 +227,66 @@ def run_study(scen: Scenario, progress=None) -> Study:
     say(f"schedule: {len(base)} contacts over {longest / HOUR:g} h")
     cache: dict[tuple, Measurements] = {}
     results = []
-    k_pred_end = len(ref.arc.t) - 1
     for case in scen.cases:
+        own = (case.extra_contacts or case.tracking) and not scen.schedule
         t0 = ref.t_plan - case.arc_h * HOUR
-        sched = (
-            _schedule(scen, ref, t0, case.extra_contacts)
-            if case.extra_contacts and not scen.schedule
-            else base
-        )
-        kinds = {"dsn", "sn"} if case.use_sn else {"dsn"}
-        chosen = schedule.select(sched, t0, ref.t_plan, kinds)
-        params = [p for p in error_sources(scen) if p.name not in case.solve_for]
-        k0 = ref.index(t0)
-        k_out = np.unique(
-            np.concatenate([np.arange(k0, k_pred_end + 1, round(OUTPUT_STEP / ref.dt)), [k_pred_end]])
-        )
-        apriori = apriori_sigmas(scen, case.solve_for)
-        per_sc = []
-        for sc in scen.spacecraft:
-            mine = [c for c in chosen if c.spacecraft == sc]
-            blocks = []
-            for c in mine:
-                types = case.dsn_types if c.kind == "dsn" else case.sn_types
-                key = (c.tracker, c.start, c.end, types, t0 if "rate1" in types else None)
-                if key not in cache:
-                    k = np.arange(ref.index(c.start), ref.index(c.end) + 1)
-                    x, t_clock = ref.arc.x[k], ref.arc.t[k] - t0  # clock terms referred to the arc epoch
-                    geom = ref.trackers[c.tracker]
-                    cache[key] = contact_measurements(
-                        geom, k, x[:, :3], x[:, 3:], types, ref.rot[k], ref.dt, t_clock
-                    )
-                blocks.append(cache[key])
-            meas = stack(blocks)
-            if meas.m == 0:
-                raise ScenarioError(
-                    f"file {scen.path}: case {case.name!r}: spacecraft {sc} gets no measurements"
-                )
-            sol = batch_lincov(ref.arc, meas, k0, list(case.solve_for), apriori, params)
-            per_sc.append(
-                SpacecraftResult(
-                    sc, mine, sol, k_out, sol.p_total(k_out), sol.p_noise(k_out), sol.contributions(k_out)
-                )
-            )
-        corr = np.array([p.correlated for p in params])
-        first = per_sc[0]
-        rel = {
-            s.name: relative_covariance(first.contrib, s.contrib, corr, first.p_noise, s.p_noise)
-            for s in per_sc[1:]
-        }
-        res = CaseResult(case, chosen, per_sc, rel)
-        _figures(scen, ref, res)
+        sched = _schedule(scen, ref, t0, case.extra_contacts, case.tracking) if own else base
+        res = _run_case(scen, ref, case, sched, cache)
         results.append(res)
-        say(f"case {case.name}: {sum(s.solution.m for s in per_sc)} measurements")
+        say(f"case {case.name}: {sum(s.solution.m for s in res.spacecraft)} measurements")
     wins = {n: windows(ref.arc.t, m) for n, m in ref.visible.items()}
-    return Study(scen, ref, results, wins, error_sources(scen))
+    study = Study(scen, ref, results, wins, error_sources(scen))
+    for v in scen.variants if variants else ():
+        say(f"variant {v.name}:")
+        study.variants.append((v, run_study(v.scenario, lambda m, n=v.name: say(f"  {n}: {m}"), False)))
+    return study
+
+
+def _run_case(
+    scen: Scenario, ref: Reference, case: Case, sched: list[schedule.Contact], cache: dict
+) -> CaseResult:
+    """The batch lincov of every spacecraft for one case, the relative errors and the figures."""
+    t0 = ref.t_plan - case.arc_h * HOUR
+    kinds = {"dsn", "sn"} if case.use_sn else {"dsn"}
+    chosen = schedule.select(sched, t0, ref.t_plan, kinds)
+    params = errors.switched([p for p in error_sources(scen) if p.name not in case.solve_for], case.consider)
+    k0 = ref.index(t0)
+    k_end = len(ref.arc.t) - 1
+    k_out = np.unique(np.concatenate([np.arange(k0, k_end + 1, round(OUTPUT_STEP / ref.dt)), [k_end]]))
+    apriori = apriori_sigmas(scen, case.solve_for)
+    per_sc = []
+    for sc in scen.spacecraft:
+        mine = [c for c in chosen if c.spacecraft == sc]
+        blocks = []
+        for c in mine:
+            types = case.dsn_types if c.kind == "dsn" else case.sn_types
+            key = (c.tracker, c.start, c.end, types, t0 if "rate1" in types else None)
+            if key not in cache:
+                k = np.arange(ref.index(c.start), ref.index(c.end) + 1)
+                x, t_clock = ref.arc.x[k], ref.arc.t[k] - t0  # clock terms referred to the arc epoch
+                cache[key] = contact_measurements(
+                    ref.trackers[c.tracker], k, x[:, :3], x[:, 3:], types, ref.rot[k], ref.dt, t_clock,
+                    scen.light_time,
+                )  # fmt: skip
+            blocks.append(weighted(cache[key], *case_sigmas(scen, case, c.tracker, c.kind)))
+        meas = stack(blocks)
+        if meas.m == 0:
+            raise ScenarioError(f"{scen.path}: cases: {case.name!r}: spacecraft {sc} gets no measurements")
+        sol = batch_lincov(ref.arc, meas, k0, list(case.solve_for), apriori, params)
+        per_sc.append(
+            SpacecraftResult(
+                sc, mine, sol, k_out, sol.p_total(k_out), sol.p_noise(k_out), sol.contributions(k_out)
+            )
+        )
+    corr = np.array([p.correlated for p in params], bool)
+    first = per_sc[0]
+    rel = {
+        s.name: relative_covariance(first.contrib, s.contrib, corr, first.p_noise, s.p_noise)
+        for s in per_sc[1:]
+    }
+    res = CaseResult(case, chosen, per_sc, rel)
+    _figures(scen, ref, res)
+    return res
 
 
 def _nearest(k_out: np.ndarray, k: int) -> int:

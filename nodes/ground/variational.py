@@ -16,7 +16,7 @@ import numpy as np
 from nodes.ground.lincov import Arc
 
 StepFn = Callable[[float, np.ndarray, float], tuple[np.ndarray, np.ndarray]]
-RatesFn = Callable[[float, np.ndarray], np.ndarray]
+RatesFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 
 
 def propagate_arc(
@@ -24,25 +24,24 @@ def propagate_arc(
 ) -> Arc:
     """Reference states, STMs and parameter sensitivities on the uniform grid ``t`` (s).
 
-    ``step(t, x, h) -> (x_next, phi_step)`` advances one step; ``accel_partials(t, x) -> (3, nd)`` is
-    da/dp for the parameters ``dyn_names`` (nd may be 0)."""
+    ``step(t, x, h) -> (x_next, phi_step)`` advances one step; ``accel_partials(t, x) -> (N, 3, nd)``
+    is da/dp for the parameters ``dyn_names`` at all grid times t (N,) and states x (N, 6) at once
+    (nd may be 0)."""
     n, nd = len(t), len(dyn_names)
     x = np.empty((n, 6))
     phi = np.empty((n, 6, 6))
-    psi = np.zeros((n, 6, nd))
+    steps = np.empty((n - 1, 6, 6))
     x[0], phi[0] = x0, np.eye(6)
-    b_prev = np.zeros((6, nd))
-    if nd:
-        b_prev[3:] = accel_partials(t[0], x0)
     for k in range(n - 1):
-        h = t[k + 1] - t[k]
-        x[k + 1], phi_step = step(t[k], x[k], h)
-        phi[k + 1] = phi_step @ phi[k]
-        if nd:
-            b = np.zeros((6, nd))
-            b[3:] = accel_partials(t[k + 1], x[k + 1])
-            psi[k + 1] = phi_step @ (psi[k] + 0.5 * h * b_prev) + 0.5 * h * b
-            b_prev = b
+        x[k + 1], steps[k] = step(t[k], x[k], t[k + 1] - t[k])
+        phi[k + 1] = steps[k] @ phi[k]
+    psi = np.zeros((n, 6, nd))
+    if nd:
+        b = np.zeros((n, 6, nd))
+        b[:, 3:] = accel_partials(t, x)
+        half = 0.5 * np.diff(t)
+        for k in range(n - 1):
+            psi[k + 1] = steps[k] @ (psi[k] + half[k] * b[k]) + half[k] * b[k + 1]
     return Arc(t, x, phi, psi, list(dyn_names))
 
 

@@ -237,7 +237,8 @@ def test_force_model_tables_rebuilt_per_chunk_give_the_same_forces():
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("gravity_degree", 30, "gravity_degree must be an integer 0..21"),
+        ("gravity_degree", 31, "gravity_degree must be an integer 0..30"),
+        ("gravity_model", "egm96", "gravity_model must be one of"),
         ("gravity_order", 9, "gravity_order must be an integer 0..gravity_degree"),
         ("third_bodies", ("venus",), "third_bodies entries"),
         ("ephemeris", "de430", "ephemeris must be one of"),

@@ -57,9 +57,11 @@ def textbook_accel(field: GravityField, r: np.ndarray) -> np.ndarray:
     )
 
 
-@pytest.mark.parametrize(("degree", "order"), [(21, 21), (8, 8), (10, 4)])
-def test_accel_matches_textbook_evaluation(degree, order):
-    field = GravityField(degree, order)
+@pytest.mark.parametrize(
+    ("degree", "order", "model"), [(21, 21, "jgm2"), (8, 8, "jgm2"), (10, 4, "jgm2"), (30, 30, "jgm3")]
+)
+def test_accel_matches_textbook_evaluation(degree, order, model):
+    field = GravityField(degree, order, model=model)
     point_mass = GravityField(0, 0)
     for r in POSITIONS:
         a, ref = field.accel(r), textbook_accel(field, r)
@@ -125,12 +127,20 @@ def test_degree_zero_is_the_point_mass():
     assert np.allclose(field.potential(POSITIONS), MU_EARTH / rn, rtol=1e-15)
 
 
-def test_polynomial_and_recursion_evaluators_agree(monkeypatch):
-    fast_a, fast_g = GravityField(21, 21).accel_and_gradient(POSITIONS)
+@pytest.mark.parametrize("degree", [21, 30])
+def test_polynomial_and_recursion_evaluators_agree(monkeypatch, degree):
+    fast_a, fast_g = GravityField(degree, degree).accel_and_gradient(POSITIONS)
+    fast_one = np.array([GravityField(degree, degree).accel_and_gradient_rows(r) for r in POSITIONS])
     monkeypatch.setattr(gravity, "POLYNOMIAL_MAX_DEGREE", 0)
-    slow_a, slow_g = GravityField(21, 21).accel_and_gradient(POSITIONS)
+    slow = GravityField(degree, degree)
+    slow_a, slow_g = slow.accel_and_gradient(POSITIONS)
+    assert slow._plan(2).chebyshev is None  # the recursion was used
     assert np.abs(fast_a - slow_a).max() < 1e-13 * np.abs(slow_a).max()
     assert np.abs(fast_g - slow_g).max() < 1e-13 * np.abs(slow_g).max()
+    assert np.abs(fast_one[:, 0] - slow_a).max() < 1e-13 * np.abs(slow_a).max()
+    # relative to the harmonics alone (central term removed)
+    harmonics = np.linalg.norm(slow_a - GravityField(0, 0).accel(POSITIONS), axis=1)
+    assert np.all(np.linalg.norm(fast_a - slow_a, axis=1) < 1e-9 * harmonics)
 
 
 def test_shipped_jgm2_file_and_gmat_reader(tmp_path):
@@ -138,6 +148,16 @@ def test_shipped_jgm2_file_and_gmat_reader(tmp_path):
     assert (coef.mu, coef.radius, coef.degree) == (3.986004415e14, 6378136.3, 21)
     assert coef.c[2, 0] == -4.8416539e-04 and coef.s[2, 2] == -1.4001093e-06
     assert coef.c[21, 21] == 8.3153187e-09 and coef.c[0, 0] == 1.0
+    # degree 30 of both shipped fields, values of the source files (GMAT JGM2.cof / JGM3.cof)
+    jgm2, jgm3 = load_coefficients(degree=30), load_coefficients(degree=30, model="jgm3")
+    assert jgm2.c[30, 30] == 3.0764428e-09 and jgm2.s[30, 30] == 7.6031746e-09
+    assert jgm3.c[30, 30] == 2.9336615844733e-09 and jgm3.s[30, 30] == 7.2467104802195e-09
+    assert jgm3.c[2, 0] == -4.8416537488647e-04 and jgm3.mu == jgm2.mu and jgm3.radius == jgm2.radius
+    assert np.array_equal(jgm2.c[:22, :22], coef.c) and np.array_equal(jgm2.s[:22, :22], coef.s)
+    with pytest.raises(ValueError, match="degree 31 requested, file stops at 30"):
+        load_coefficients(degree=31)
+    with pytest.raises(ValueError, match="gravity model 'egm96'"):
+        load_coefficients(model="egm96")
     cof = tmp_path / "mini.cof"
     cof.write_text(
         "COMMENT   5\n"
@@ -161,8 +181,8 @@ def test_shapes_and_bad_input():
     small, big = field.accel_and_gradient(POSITIONS[:3]), field.accel_and_gradient(POSITIONS)  # two paths
     assert np.allclose(small[0], big[0][:3], rtol=1e-14, atol=0)
     assert np.allclose(small[1], big[1][:3], rtol=1e-13, atol=1e-13 * np.abs(big[1][:3]).max())
-    with pytest.raises(ValueError, match="22"):
-        GravityField(22, 22)
+    with pytest.raises(ValueError, match="31"):
+        GravityField(31, 31)
     with pytest.raises(ValueError, match="order 9"):
         GravityField(8, 9)
     with pytest.raises(ValueError, match="centre"):

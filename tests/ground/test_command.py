@@ -17,7 +17,7 @@ spacecraft: [mms1, mms2]
 maneuver: {apogee: 1, delta_v_mps: 2.5}
 planning_lead_h: 2
 predictions_h: [2]
-gravity_degree: 4
+dynamics: {gravity: {degree: 4}, gravity_error: {degree: 8}}
 tracking: {dsn_contacts_per_rev: [4]}
 cases:
   - {name: dsn, arc_h: 8, sn: false}
@@ -56,26 +56,105 @@ def test_small_scenario_end_to_end(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     ("old", "new", "expect"),
     [
+        ("apogee_radius_re: 12.0", "apogee_radius_re: 0.5", "orbit.apogee_radius_re: 0.5: must be > 1"),
+        ("arc_h: 8, sn: false", "arc_h: 80, sn: false", ": cases: 80: the longest arc"),
         (
-            "apogee_radius_re: 12.0",
-            "apogee_radius_re: 0.5",
-            "field orbit.apogee_radius_re: must be > 1 (got 0.5)",
+            "sn: false}",
+            "sn: false, dsn_types: [range, phase]}",
+            "cases[0].dsn_types: 'phase': entries must be",
         ),
-        ("arc_h: 8, sn: false", "arc_h: 80, sn: false", "field cases"),
-        ("sn: false}", "sn: false, dsn_types: [range, phase]}", "field cases[0].dsn_types"),
-        ("gravity_degree: 4", "gravity_degree: 4\ncolour: red", "field colour: unknown field"),
-        ('epoch_utc: "2014-10-25T12:00:00"', 'epoch_utc: "yesterday"', "field epoch_utc"),
+        ("tracking: {", "colour: red\ntracking: {", "colour: 'red': unknown field"),
+        ('epoch_utc: "2014-10-25T12:00:00"', 'epoch_utc: "yesterday"', "epoch_utc: 'yesterday': not an ISO"),
         ("- {name: both, arc_h: 8}", "- {name: dsn, arc_h: 8}", "case names must be unique"),
+        ("gravity: {degree: 4}", "gravity: {degree: 31}", "dynamics.gravity.degree: 31: must be in 0..30"),
+        (
+            "gravity: {degree: 4}",
+            "gravity: {degree: 4}, drag: {model: jacchia}",
+            "dynamics.drag.model: 'jacchia'",
+        ),
+        ("gravity: {degree: 4}", "gravity: {degree: 4}, srp: {cr: -1}", "dynamics.srp.cr: -1.0: must be > 0"),
+        ("tracking: {", "weights: {dsn: {range_m: 0}}\ntracking: {", "weights.dsn.range_m: 0.0: must be > 0"),
+        (
+            "tracking: {",
+            "weights: {GWMK: {range_m: 1}}\ntracking: {",
+            "weights.GWMK: {'range_m': 1}: unknown",
+        ),
+        ("tracking: {", "noise: {sn: {doppler: 1}}\ntracking: {", "noise.sn.doppler: 1: unknown field"),
+        ("tracking: {", "weights: optimal\ntracking: {", "weights: 'optimal': expected dict"),
+        (
+            "tracking: {",
+            "consider: {IONOS: false}\ntracking: {",
+            "consider.IONOS: False: not an error source",
+        ),
+        (
+            "tracking: {",
+            "consider: {IONO: -2}\ntracking: {",
+            "consider.IONO: -2: expected true, false or a factor",
+        ),
+        ("tracking: {", "consider: {ION-DS99: 2}\ntracking: {", "consider.ION-DS99: 2: no such station"),
+        ("tracking: {", "apriori_pos_m: 1.0e6x\ntracking: {", "apriori_pos_m: '1.0e6x': expected number"),
+        (
+            "gravity: {degree: 4}",
+            "gravity: {degree: 4}, srp: off",
+            "cases[3].solve_for: 'SOLRAD': entries must be",
+        ),
+        (
+            "tracking: {",
+            "variants: [{name: v, set: {orbit.raan_deg: big}}]\ntracking: {",
+            "variants[0].set: orbit.raan_deg: 'big': expected number",
+        ),
+        (
+            "tracking: {",
+            "variants: [{name: v, set: {orbit.raan_deg: 1}, cases: [zz]}]\ntracking: {",
+            "variants[0].cases: 'zz': entries must be among",
+        ),
     ],
 )
 def test_bad_scenarios_name_file_field_and_value(
     tmp_path: Path, capsys, old: str, new: str, expect: str
 ) -> None:
     assert old in SMALL
-    path = _write(tmp_path, SMALL.replace(old, new))
+    # a fourth case solving for C_R: valid until the dynamics has no SRP
+    text = SMALL.replace(old, new) + "  - {name: cr, arc_h: 8, solve_for: [SOLRAD]}\n"
+    path = _write(tmp_path, text)
     assert main(["lincov", str(path), "--out", str(tmp_path / "o"), "--no-plots"]) == 2
     err = capsys.readouterr().err
-    assert str(path) in err and expect in err, err
+    assert err.count("\n") == 1 and f"{path}: " in err and expect in err, err
+
+
+def test_numbers_in_exponent_form_and_switches(tmp_path: Path) -> None:
+    """1.0e6 is a number; switching every consider term off and weighting with the noise leaves the
+    noise-only covariance, which a factor on one group's 3-sigma does not touch."""
+    text = SMALL.replace("tracking: {", "apriori_pos_m: 1.0e6\napriori_vel_mps: 1e+3\ntracking: {")
+    text += """  - {name: bare, arc_h: 8, consider: none, weights: noise}
+  - {name: no-bias, arc_h: 8, consider: {MEASBI: false}}
+  - {name: bias-x2, arc_h: 8, consider: {MEASBI: 2, EPHERTDR: false, IONO: 0.5}}
+variants: [{name: raan, label: RAAN + 90 deg, set: {orbit.raan_deg: 111.0}, cases: [both]}]
+"""
+    out = tmp_path / "out"
+    assert main(["lincov", str(_write(tmp_path, text)), "--out", str(out), "--no-plots"]) == 0
+    data = json.loads((out / "lincov.json").read_text())
+    cases = {c["name"]: c for c in data["cases"]}
+
+    def contributors(name):
+        return dict(cases[name]["spacecraft"][0]["contributors_at_planning"]["position_m"])
+
+    assert list(contributors("bare")) == ["NOISE"]
+    assert not any(n.startswith("MEASBI-") for n in contributors("no-bias"))
+    both, x2 = contributors("both"), contributors("bias-x2")
+    assert not any(n.startswith("EPHERTDR-") for n in x2)
+    for name, value in x2.items():
+        if name.startswith("MEASBI-") and name in both:
+            assert abs(value - 2 * both[name]) < 1e-9 * value
+    assert x2["NOISE"] == both["NOISE"] and contributors("no-bias")["NOISE"] == both["NOISE"]
+    md = (out / "lincov.md").read_text()
+    assert "Case bare: weights = noise; consider ALL off" in md
+    # the variant reran the one case on the rotated orbit
+    (variant,) = data["variants"]
+    assert variant["name"] == "raan" and [c["name"] for c in variant["cases"]] == ["both"]
+    moved = variant["cases"][0]["figures"]["avg_maneuver_planning_vel_mps"]
+    assert moved != cases["both"]["figures"]["avg_maneuver_planning_vel_mps"]
+    assert "| raan: RAAN + 90 deg | both |" in md
 
 
 def test_explicit_schedule(tmp_path: Path, capsys) -> None:
@@ -97,4 +176,4 @@ def test_explicit_schedule(tmp_path: Path, capsys) -> None:
     # a contact the tracker cannot see is refused with the entry named
     bad = SMALL + "schedule:\n  - {spacecraft: mms1, tracker: GDSA, start_h: 0.0, duration_min: 600}\n"
     assert main(["lincov", str(_write(tmp_path, bad)), "--out", str(out2), "--no-plots"]) == 2
-    assert "field schedule[0]" in capsys.readouterr().err
+    assert "schedule[0]: " in capsys.readouterr().err

@@ -1,5 +1,5 @@
 """Parameter sensitivities along the real (nodes.astro) dynamics against finite differences of whole
-trajectories."""
+trajectories, and the partials da/dp against independent evaluations of the forces."""
 
 from __future__ import annotations
 
@@ -8,8 +8,11 @@ import dataclasses
 import numpy as np
 import pytest
 
+from nodes.astro.constants import GM_MOON
+from nodes.astro.ephemeris import sun_moon_positions, third_body_accel
+from nodes.astro.forces import ForceModel
 from nodes.astro.time import Epoch
-from nodes.ground.dynamics import DYNAMIC_NAMES, GroundDynamics, table_a1
+from nodes.ground.dynamics import DynamicsConfig, GroundDynamics
 from nodes.ground.variational import interpolate_arc, propagate_arc
 
 EPOCH = Epoch.from_iso("2014-10-15T12:00:00", "UTC")
@@ -21,22 +24,22 @@ T = np.arange(0.0, 1.2 * 3600.0 + H, H)
 RP, RA = 6_678e3, 9_378e3
 VP = np.sqrt(3.986004415e14 * 2 * RA / (RP * (RP + RA)))
 X0 = np.array([RP, 0.0, 0.0, 0.0, VP * np.cos(0.5), VP * np.sin(0.5)])
+CFG = DynamicsConfig(gravity_degree=8, gravity_order=8, error_degree=12)
 
 
-def _dyn(**props) -> GroundDynamics:
-    cfg, p = table_a1(8)
-    return GroundDynamics(cfg, dataclasses.replace(p, **props), EPOCH)
+def _dyn(**changes) -> GroundDynamics:
+    return GroundDynamics(dataclasses.replace(CFG, **changes), EPOCH)
 
 
 @pytest.fixture(scope="module")
 def arc():
     d = _dyn()
-    return propagate_arc(d.step, d.accel_partials, T, X0, DYNAMIC_NAMES)
+    return propagate_arc(d.step, d.accel_partials, T, X0, d.names)
 
 
 @pytest.mark.parametrize(("name", "field"), [("SOLRAD", "cr"), ("USERDRAG", "cd")])
 def test_sensitivity_vs_finite_difference(arc, name: str, field: str) -> None:
-    base = getattr(table_a1(8)[1], field)
+    base = getattr(CFG, field)
     eps = 0.05
     ends = []
     for s in (1 + eps, 1 - eps):
@@ -46,9 +49,46 @@ def test_sensitivity_vs_finite_difference(arc, name: str, field: str) -> None:
             x, _ = d.step(t, x, H)
         ends.append(x)
     fd = (ends[0] - ends[1]) / (2 * eps)
-    psi = arc.psi[-1, :, DYNAMIC_NAMES.index(name)]
+    psi = arc.psi[-1, :, arc.dyn_names.index(name)]
     assert np.linalg.norm(fd[:3]) > 0.01  # the effect is measurable (m per unit fraction)
     assert np.allclose(psi, fd, rtol=1e-2, atol=3e-3 * np.abs(fd).max())
+
+
+def test_partials_vs_independent_force_evaluations(arc) -> None:
+    d = _dyn()
+    k = np.arange(0, len(T), 40)
+    t, x = T[k], arc.x[k]
+    b = d.accel_partials(t, x)
+    col = {n: b[:, :, i] for i, n in enumerate(d.names)}
+    bare = dict(third_bodies=(), drag=None, srp=False, gravity_degree=12, gravity_order=12)
+    jgm2 = ForceModel(d.config.force_config().with_(**bare), EPOCH)
+    jgm3 = ForceModel(d.config.force_config().with_(gravity_model="jgm3", **bare), EPOCH)
+    _, moon = sun_moon_positions(EPOCH, t, "de421")
+    for i, (ti, xi) in enumerate(zip(t, x, strict=True)):
+        r, v = xi[None, :3], xi[None, 3:]
+        pot = (jgm3.accel(ti, r, v, 0.0, 0.0) - jgm2.accel(ti, r, v, 0.0, 0.0))[0]
+        assert np.linalg.norm(pot) > 1e-8  # JGM-3 - JGM-2 to degree 12, 300..3000 km
+        assert np.allclose(col["POTERROR"][i], pot, rtol=0, atol=1e-6 * np.linalg.norm(pot))
+        assert np.allclose(col["LUNAR-GM"][i], third_body_accel(xi[:3], moon[i], GM_MOON), rtol=1e-12)
+        for j, axis in enumerate("XYZ"):  # a 1-km shift of the Moon, per metre
+            e = 1e3 * np.eye(3)[j]
+            fd = (
+                third_body_accel(xi[:3], moon[i] + e, GM_MOON)
+                - third_body_accel(xi[:3], moon[i] - e, GM_MOON)
+            ) / 2e3
+            assert np.allclose(col[f"LUNAR-{axis}"][i], fd, rtol=1e-5, atol=1e-9 * np.abs(fd).max())
+
+
+def test_parameters_follow_the_configuration() -> None:
+    assert DynamicsConfig().parameter_names() == [
+        "EARTH-GM", "SOLAR-GM", "SOLAR-X", "SOLAR-Y", "SOLAR-Z", "LUNAR-GM", "LUNAR-X", "LUNAR-Y", "LUNAR-Z",
+        "POTERROR", "SOLRAD", "USERDRAG",
+    ]  # fmt: skip
+    bare = DynamicsConfig(third_bodies=(), drag=None, srp=False, error_model=None)
+    assert bare.parameter_names() == ["EARTH-GM"]
+    d = GroundDynamics(dataclasses.replace(bare, gravity_degree=4, gravity_order=4), EPOCH)
+    b = d.accel_partials(T[:3], np.tile(X0, (3, 1)))
+    assert b.shape == (3, 3, 1)
 
 
 def test_stm_vs_finite_difference(arc) -> None:

@@ -8,7 +8,7 @@ import pytest
 
 from nodes.astro.constants import OMEGA_EARTH
 from nodes.ground.lincov import Parameter, batch_lincov
-from nodes.ground.measurements import contact_measurements, leg, stack
+from nodes.ground.measurements import contact_measurements, leg, stack, weighted
 from nodes.ground.variational import propagate_arc
 from nodes.ground.visibility import build_trackers
 from nodes.rng import component_rng
@@ -37,11 +37,13 @@ GEOM = build_trackers(STATIONS, ROT)
 def _lincov():
     dyn = twobody.TwoBody()
     arc = propagate_arc(dyn.step, dyn.accel_partials, T, X0, ["GM"])
+    # instantaneous geometry, as the Monte Carlo below simulates it
     blocks = [
-        contact_measurements(GEOM[s], KM, arc.x[KM, :3], arc.x[KM, 3:], ("range", "rate"), ROT[KM], 2 * DT)
+        contact_measurements(GEOM[s], KM, arc.x[KM, :3], arc.x[KM, 3:], ("range", "rate"), ROT[KM], 2 * DT,
+                             light_time=False)
         for s in STATIONS
-    ]
-    meas = stack(blocks)
+    ]  # fmt: skip
+    meas = weighted(stack(blocks), {"range": 3.0, "rate": 0.001}, {"range": 20.0, "rate": 0.1})
     return arc, meas, batch_lincov(arc, meas, 0, [], APRIORI, [Parameter("GM", GM_SIGMA, True)])
 
 

@@ -56,6 +56,6 @@ class TwoBody:
     def step(self, t: float, x: np.ndarray, h: float):
         return rk4(x, h)
 
-    def accel_partials(self, t: float, x: np.ndarray) -> np.ndarray:
-        r = x[:3]
-        return (-MU * r / np.linalg.norm(r) ** 3)[:, None]
+    def accel_partials(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+        r = x[:, :3]
+        return (-MU * r / np.linalg.norm(r, axis=1, keepdims=True) ** 3)[:, :, None]
