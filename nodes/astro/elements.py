@@ -28,7 +28,7 @@ import numpy as np
 from nodes.astro.constants import MU_EARTH, R_EARTH
 
 # Unnormalized JGM-2 zonals J2..J5 as the reference case lists them (how_produced.mean_elements), i.e.
-# J_n = -sqrt(2n + 1) * Cbar_n0 of nodes/astro/data/jgm2_21.txt.
+# J_n = -sqrt(2n + 1) * Cbar_n0 of nodes/astro/data/jgm2_30.txt.
 JGM2_ZONALS = (1.082626724392697e-03, -2.5323078181917747e-06, -1.62042999e-06, -2.270711043920343e-07)
 
 TWO_PI = 2.0 * math.pi
@@ -400,6 +400,21 @@ def brouwer_lyddane_mean_elements(
         raise ValueError(f"brouwer_lyddane_mean_elements: {todo.size} state(s) did not converge")
     a, e, i, argp, raan, m = (x.reshape(shape) for x in _from_equinoctial(mean))
     return MeanElements(a, e, i, raan % TWO_PI, argp % TWO_PI, m % TWO_PI, iterations.reshape(shape))
+
+
+def brouwer_lyddane_to_cartesian(
+    mean: MeanElements | tuple,
+    mu: float = MU_EARTH,
+    radius: float = R_EARTH,
+    zonals: tuple[float, float, float, float] = JGM2_ZONALS,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Osculating EME2000 position and velocity (m, m/s) of Brouwer-Lyddane mean elements
+    (a, e, i, raan, argp, M; the inverse of ``brouwer_lyddane_mean_elements``)."""
+    a, e, i, raan, argp, m = mean[:6]
+    a, e, i, argp, raan, m = _bl_mean_to_osculating(
+        *(np.asarray(x, float) for x in (a, e, i, argp, raan, m)), radius, zonals
+    )
+    return keplerian_to_cartesian(a, e, i, raan, argp, mean_to_true_anomaly(m, e), mu)
 
 
 def brouwer_lyddane_mean_sma(

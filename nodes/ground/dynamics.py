@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field, fields
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 from nodes.astro import srp
 from nodes.astro.constants import GM_MOON, GM_SUN, MU_EARTH, RE
@@ -141,6 +142,27 @@ class GroundDynamics:
     def step(self, t: float, x: np.ndarray, h: float) -> tuple[np.ndarray, np.ndarray]:
         """One RK4 step of state and STM (the burn, if any, as a step-averaged acceleration)."""
         return self.onboard.rk4_step(t, x, h, self._thrust(t, x, h))
+
+    def apogee_times(self, x0: np.ndarray, count: int, period_guess_s: float) -> list[float]:
+        """Times (s from the epoch) of the first ``count`` apogees of the orbit from x0 at t = 0 under
+        these dynamics, without the burn: DOP853 (scipy), apogee where r.v turns negative. With a
+        185-km perigee the osculating period at perigee is ~1 % off the actual one, so the maneuver
+        timing is taken from here, not from Kepler."""
+
+        def rhs(t, x):
+            a = self.force.accel(t, x[None, :3], x[None, 3:], self._cd_am, self._cr_am)[0]
+            return np.concatenate([x[3:], a])
+
+        def radial_rate(t, x):
+            return x[:3] @ x[3:]
+
+        radial_rate.direction = -1.0
+        t_end = (count + 0.5) * period_guess_s * 1.1
+        sol = solve_ivp(rhs, (0.0, t_end), x0, method="DOP853", rtol=1e-10, atol=1e-3, events=radial_rate)
+        found = [float(t) for t in sol.t_events[0] if t > 0.0]
+        if len(found) < count:
+            raise ValueError(f"apogee {count} not reached within {t_end / 3600:.1f} h (orbit decays?)")
+        return found[:count]
 
     def accel_partials(self, t: np.ndarray, x: np.ndarray) -> np.ndarray:
         """da/dp (N, 3, len(names)) at times t (N,) and states x (N, 6), EME2000; parameters in the

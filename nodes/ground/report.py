@@ -309,7 +309,7 @@ def _seed_section(study: Study) -> list[str]:
         )
     notes = [(n, e["note"]) for n, e in study.scenario.seed_comparison.items() if "note" in e]
     if notes:
-        L += ["", "Why the figures differ (the variants they cite are below):", ""]
+        L += ["", "Why the figures differ (the cases they cite are in the tables above, the variants below):", ""]
         L += [f"- **{n}**: {text}" for n, text in notes]
     return L
 
@@ -337,7 +337,8 @@ def _variant_section(study: Study) -> list[str]:
             for key, scale, _ in VARIANT_FIGURES:
                 got, ref = res.figures.get(key), base.get(res.case.name, {}).get(key)
                 cols.append(f"{_fmt(got, scale, 2)} [{_fmt(ref, scale, 2)}]")
-            L.append(f"| {v.name}: {v.label} | {res.case.name} | " + " | ".join(cols) + " |")
+            name = f"{v.name}: {v.label}" if v.label else v.name
+            L.append(f"| {name} | {res.case.name} | " + " | ".join(cols) + " |")
     return L
 
 

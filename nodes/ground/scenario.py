@@ -46,6 +46,7 @@ class Orbit:
     raan_deg: float
     arg_perigee_deg: float
     true_anomaly_deg: float
+    elements: str = "osculating"  # or "mean" (Brouwer-Lyddane)
 
 
 @dataclass(frozen=True)
@@ -140,10 +141,13 @@ class Scenario:
     seed_comparison: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     schedule: tuple[ExplicitContact, ...] = ()  # explicit contacts replace the rule-based schedule
     variants: tuple[Variant, ...] = ()
+    schedule_arc_h: float = 0.0  # the rule-based schedule spans the file's longest arc (0: this one's)
 
     def only(self, names) -> Scenario:
-        """The scenario restricted to the cases named (in file order)."""
-        return replace(self, cases=tuple(c for c in self.cases if c.name in set(names)))
+        """The scenario restricted to the cases named (in file order); the schedule they extract from
+        stays the one over the file's longest arc."""
+        longest = max(self.schedule_arc_h, *(c.arc_h for c in self.cases))
+        return replace(self, cases=tuple(c for c in self.cases if c.name in set(names)), schedule_arc_h=longest)
 
 
 class _Reader:
@@ -297,7 +301,7 @@ def parse(raw, p: str, prefix: str = "") -> Scenario:
 
 def _orbit(o: _Reader) -> Orbit:
     o.unknown({"perigee_altitude_km", "apogee_radius_re", "period_h", "inclination_deg", "raan_deg",
-               "arg_perigee_deg", "true_anomaly_deg"})  # fmt: skip
+               "arg_perigee_deg", "true_anomaly_deg", "elements"})  # fmt: skip
     orbit = Orbit(
         o.number("perigee_altitude_km", check=_positive, problem="must be > 0"),
         o.number("apogee_radius_re", None, check=lambda x: x > 1, problem="must be > 1"),
@@ -306,7 +310,9 @@ def _orbit(o: _Reader) -> Orbit:
         o.number("raan_deg", 0.0),
         o.number("arg_perigee_deg", 0.0),
         o.number("true_anomaly_deg", 0.0),
-    )
+        o.get("elements", str, "osculating", check=lambda x: x in ("osculating", "mean"),
+              problem="must be osculating or mean"),
+    )  # fmt: skip
     if (orbit.apogee_radius_re is None) == (orbit.period_h is None):
         o._fail(
             "apogee_radius_re", "give exactly one of apogee_radius_re and period_h", orbit.apogee_radius_re

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from nodes.astro.constants import MU_EARTH, RE
-from nodes.astro.elements import keplerian_to_cartesian
+from nodes.astro.elements import brouwer_lyddane_to_cartesian, keplerian_to_cartesian, true_to_mean_anomaly
 from nodes.astro.frames import EarthRotation, rotation_eme2000_to_rtn, rotation_eme2000_to_vnb
 from nodes.astro.maneuvers import FiniteBurn
 from nodes.astro.time import Epoch
@@ -38,25 +38,20 @@ OUTPUT_STEP = 300.0  # s, history sampling
 
 
 def orbit_state(o: Orbit) -> tuple[np.ndarray, float, float]:
-    """EME2000 state at the epoch from the scenario's elements, semi-major axis (m) and eccentricity."""
+    """EME2000 state at the epoch from the scenario's elements (osculating, or Brouwer-Lyddane mean:
+    then a period is the orbit's own), semi-major axis (m) and eccentricity."""
     rp = RE + o.perigee_altitude_km * 1e3
     if o.apogee_radius_re is not None:
         a = 0.5 * (rp + o.apogee_radius_re * RE)
     else:
         a = (MU_EARTH * (o.period_h * HOUR / (2 * math.pi)) ** 2) ** (1 / 3)
     e = 1.0 - rp / a
-    angles = np.radians([o.inclination_deg, o.raan_deg, o.arg_perigee_deg, o.true_anomaly_deg])
-    r, v = keplerian_to_cartesian(a, e, *angles)
+    i, raan, argp, nu = np.radians([o.inclination_deg, o.raan_deg, o.arg_perigee_deg, o.true_anomaly_deg])
+    if o.elements == "mean":
+        r, v = brouwer_lyddane_to_cartesian((a, e, i, raan, argp, true_to_mean_anomaly(nu, e)))
+    else:
+        r, v = keplerian_to_cartesian(a, e, i, raan, argp, nu)
     return np.concatenate([r, v]), a, e
-
-
-def kepler_time_of_apogee(o: Orbit, a: float, e: float, n_apogee: int) -> float:
-    """Seconds from the epoch to the n-th apogee on the osculating Keplerian orbit."""
-    nu = math.radians(o.true_anomaly_deg)
-    big_e = 2 * math.atan2(math.sqrt(1 - e) * math.sin(nu / 2), math.sqrt(1 + e) * math.cos(nu / 2))
-    m0 = big_e - e * math.sin(big_e)
-    n = math.sqrt(MU_EARTH / a**3)
-    return ((math.pi - m0) % (2 * math.pi)) / n + (n_apogee - 1) * 2 * math.pi / n
 
 
 @dataclass
@@ -80,11 +75,14 @@ class Reference:
 
 def build_reference(scen: Scenario) -> Reference:
     epoch = Epoch.from_iso(scen.epoch_utc, "UTC")
-    x0, a, e = orbit_state(scen.orbit)
-    period = 2 * math.pi * math.sqrt(a**3 / MU_EARTH)
-    t_exec = kepler_time_of_apogee(scen.orbit, a, e, scen.maneuver.apogee)
+    x0, a, _ = orbit_state(scen.orbit)
+    dyn = GroundDynamics(scen.dynamics, epoch)
+    n = scen.maneuver.apogee
+    apogees = dyn.apogee_times(x0, max(n, 2), 2 * math.pi * math.sqrt(a**3 / MU_EARTH))
+    t_exec = apogees[n - 1]
+    period = (apogees[-1] - apogees[0]) / (len(apogees) - 1)  # anomalistic, of the reference itself
     t_plan = t_exec - scen.planning_lead_h * HOUR
-    longest = max(c.arc_h for c in scen.cases) * HOUR
+    longest = schedule_span_h(scen) * HOUR
     if t_plan - longest < 0:
         raise ScenarioError(
             f"{scen.path}: cases: {longest / HOUR:g}: the longest arc (h) starts before the epoch "
@@ -98,7 +96,7 @@ def build_reference(scen: Scenario) -> Reference:
     t_fine = np.arange(t_first, t_last + 0.5 * dt, dt)
     h = scen.step_s
     t_coarse = np.arange(0.0, t_last + 4 * h, h)
-    dyn = GroundDynamics(scen.dynamics, epoch, burn)
+    dyn.burn = burn
     coarse = propagate_arc(dyn.step, dyn.accel_partials, t_coarse, x0, dyn.names)
     arc = interpolate_arc(coarse, t_fine)
     rot = np.swapaxes(EarthRotation(epoch, (t_first, t_last)).matrix(t_fine), 1, 2)
@@ -124,6 +122,11 @@ def build_reference(scen: Scenario) -> Reference:
         burn,
         dt,
     )
+
+
+def schedule_span_h(scen: Scenario) -> float:
+    """The arc the common schedule covers: the longest of the file's cases (h)."""
+    return max(scen.schedule_arc_h, *(c.arc_h for c in scen.cases))
 
 
 def error_sources(scen: Scenario) -> list[Parameter]:
@@ -222,7 +225,7 @@ def run_study(scen: Scenario, progress=None, variants: bool = True) -> Study:
     say = progress or (lambda msg: None)
     ref = build_reference(scen)
     say(f"reference: {len(ref.arc.t)} points, period {ref.period_s / HOUR:.2f} h")
-    longest = max(c.arc_h for c in scen.cases) * HOUR
+    longest = schedule_span_h(scen) * HOUR
     base = _explicit(scen, ref) if scen.schedule else _schedule(scen, ref, ref.t_plan - longest)
     say(f"schedule: {len(base)} contacts over {longest / HOUR:g} h")
     cache: dict[tuple, Measurements] = {}

@@ -13,6 +13,7 @@ from nodes.astro.elements import (
     _bl_mean_to_osculating,
     brouwer_lyddane_mean_elements,
     brouwer_lyddane_mean_sma,
+    brouwer_lyddane_to_cartesian,
     cartesian_to_keplerian,
     kepler_propagate,
     keplerian_to_cartesian,
@@ -135,11 +136,9 @@ def test_brouwer_lyddane_matches_orekit(case):
 def test_mean_elements_map_back_to_the_state():
     _, pos, vel, *_ = oracle_states("L1")
     mean = brouwer_lyddane_mean_elements(pos, vel)
-    a, e, i, argp, raan, m = _bl_mean_to_osculating(
-        mean.a, mean.e, mean.i, mean.argp, mean.raan, mean.m, R_EARTH, JGM2_ZONALS
-    )
-    r = keplerian_to_cartesian(a, e, i, raan, argp, mean_to_true_anomaly(m, e))[0]
+    r, v = brouwer_lyddane_to_cartesian(mean)
     assert np.linalg.norm(r - pos, axis=1).max() < 1e-3  # the 1-mm round trip
+    assert np.linalg.norm(v - vel, axis=1).max() < 1e-6
     # vectorised over a (2, n) block and scalar-like (3,) input
     block = brouwer_lyddane_mean_sma(pos[:10].reshape(2, 5, 3), vel[:10].reshape(2, 5, 3))
     assert block.shape == (2, 5) and np.allclose(block.ravel(), mean.a[:10], rtol=0, atol=1e-9)

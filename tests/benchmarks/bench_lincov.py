@@ -1,5 +1,6 @@
-"""Benchmark: the final perigee-raise lincov case of issue 8 -- four spacecraft, 42-h DSN+SN arc
-(seed Table 3 scenario 4), 48-h prediction, all consider parameters -- target <= 60 s.
+"""Benchmark: the final perigee-raise lincov case -- four spacecraft, 42-h DSN+SN arc (seed Table 3
+scenario 4), 48-h prediction, all consider parameters, the seed's Table A-1 dynamics (JGM-2 30x30,
+JGM-3 - JGM-2 gravity error) and light time -- target <= 15 s (issue 17).
 
 Run: python tests/benchmarks/bench_lincov.py  (prints the time per stage and the headline figures)
 """
@@ -7,6 +8,7 @@ Run: python tests/benchmarks/bench_lincov.py  (prints the time per stage and the
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import tempfile
 import time
@@ -25,6 +27,7 @@ def main() -> None:
         cases=tuple(c for c in scen.cases if c.name == "S4-42h"),
         predictions_h=(5.0, 24.0, 48.0),
         relative_horizon_h=0.0,
+        variants=(),
     )
     t0 = time.perf_counter()
     stamps = []
@@ -44,7 +47,8 @@ def main() -> None:
     print(f"final perigee raise, S4-42h, 4 spacecraft, 48-h prediction, {n_params} consider parameters")
     print(f"  study (propagation + STM/sensitivities, visibility, schedule, lincov): {t_study:.2f} s")
     print(f"  lincov.json + lincov.md: {t_report:.2f} s; plots: {t_plots:.2f} s")
-    print(f"  total: {t_study + t_report + t_plots:.2f} s (target <= 60 s)")
+    print(f"  total: {t_study + t_report + t_plots:.2f} s (target <= 15 s)")
+    print(f"  CPU {time.process_time():.2f} s; load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs")
     f = res.figures
     print(
         f"  planning vel {f['avg_maneuver_planning_vel_mps'] * 1e3:.2f} mm/s, thruster cal. "

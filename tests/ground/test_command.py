@@ -177,3 +177,19 @@ def test_explicit_schedule(tmp_path: Path, capsys) -> None:
     bad = SMALL + "schedule:\n  - {spacecraft: mms1, tracker: GDSA, start_h: 0.0, duration_min: 600}\n"
     assert main(["lincov", str(_write(tmp_path, bad)), "--out", str(out2), "--no-plots"]) == 2
     assert "schedule[0]: " in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["first_perigee_raise", "final_perigee_raise"])
+def test_shipped_scenarios_validate_and_their_notes_cite_real_cases(name: str) -> None:
+    import re
+
+    from nodes.ground import scenario
+
+    scen = scenario.load(Path(__file__).parents[2] / "scenarios" / "lincov" / f"{name}.yaml")
+    cases = {c.name for c in scen.cases}
+    assert scen.dynamics.gravity_degree == 30 and scen.dynamics.error_model == "jgm3"  # Table A-1 defaults
+    assert scen.orbit.elements == "mean"  # the seed gives the orbits by size and period
+    assert scen.variants and all(set(v.cases) <= cases for v in scen.variants)
+    for entry in scen.seed_comparison.values():
+        for cited in re.findall(r"\bS\d+-\d+h[-\w]*", entry.get("note", "")):
+            assert cited in cases, cited
