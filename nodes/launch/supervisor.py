@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
@@ -10,8 +11,9 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from nodes.launch.graph import SIM_CLOCK, Process
-from nodes.rosenv import child_env
+from msgs_py.contract import SIM_CLOCK
+from nodes.launch.graph import Process
+from nodes.rosenv import child_env, init_rclpy
 
 STATUS_PERIOD_S = 2.0
 
@@ -39,12 +41,15 @@ class Outcome:
         return [n for n, rc in self.exit_codes.items() if rc != 0]
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies, however it dies (no orphan nodes)."""
-    import ctypes
+_PR_SET_PDEATHSIG = 1
+_PRCTL = ctypes.CDLL(None, use_errno=True).prctl  # resolved here: the forked child only calls it
 
-    pr_set_pdeathsig = 1
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+
+def die_with_parent() -> None:
+    """In the child before exec (``preexec_fn``): SIGTERM when the parent dies, however it dies (no
+    orphans). No import and no library loading between fork and exec, which could deadlock in a parent
+    with threads (a Dask worker)."""
+    _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def _cpu_s(pid: int) -> float:
@@ -107,11 +112,11 @@ class Supervisor:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from nodes.launch.graph import progress_topic
+        from msgs_py.contract import progress_topic
         from nodes.sim.qos import reliable_keep_all
 
         os.environ["ROS_DOMAIN_ID"] = self.env["ROS_DOMAIN_ID"]  # this process listens on the run's domain
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
+        init_rclpy(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
         node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 

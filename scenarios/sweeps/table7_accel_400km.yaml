@@ -2,7 +2,7 @@
 # Phase 2b 400-km case (maneuvers of 6-11 m/s).
 # Baseline = 10 % of Table 6's 1-sigma values; each variation raises one parameter to its Table 6
 # 1-sigma (the actual value used, not sampled), "all" raises every one. Every case sets all six
-# parameters explicitly (nodes/gnc_averager/accelerometer.py AccelerometerParams field names), so the
+# parameters explicitly (nodes/roles/gnc_averager/accelerometer.py AccelerometerParams field names), so the
 # result does not depend on the base scenario's accelerometer section.
 name: table7_accel_400km
 base: ../phase2b_400km.yaml
