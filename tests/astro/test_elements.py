@@ -10,7 +10,6 @@ import pytest
 from nodes.astro.constants import MU_EARTH, R_EARTH
 from nodes.astro.elements import (
     JGM2_ZONALS,
-    _bl_mean_to_osculating,
     brouwer_lyddane_mean_elements,
     brouwer_lyddane_mean_sma,
     brouwer_lyddane_to_cartesian,
