@@ -309,7 +309,11 @@ def _seed_section(study: Study) -> list[str]:
         )
     notes = [(n, e["note"]) for n, e in study.scenario.seed_comparison.items() if "note" in e]
     if notes:
-        L += ["", "Why the figures differ (the cases they cite are in the tables above, the variants below):", ""]
+        L += [
+            "",
+            "Why the figures differ (the cases they cite are in the tables above, the variants below):",
+            "",
+        ]
         L += [f"- **{n}**: {text}" for n, text in notes]
     return L
 

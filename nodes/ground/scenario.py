@@ -147,7 +147,9 @@ class Scenario:
         """The scenario restricted to the cases named (in file order); the schedule they extract from
         stays the one over the file's longest arc."""
         longest = max(self.schedule_arc_h, *(c.arc_h for c in self.cases))
-        return replace(self, cases=tuple(c for c in self.cases if c.name in set(names)), schedule_arc_h=longest)
+        return replace(
+            self, cases=tuple(c for c in self.cases if c.name in set(names)), schedule_arc_h=longest
+        )
 
 
 class _Reader:

@@ -67,6 +67,20 @@ def _window_max(x: np.ndarray, a: int, b: int) -> np.ndarray:
     return z[start : start + x.size]
 
 
+def _window_max_at(x: np.ndarray, a: int, b: int, idx: np.ndarray) -> np.ndarray:
+    """``_window_max(x, a, b)[idx]`` computed over the span of ``idx`` only."""
+    lo, hi = int(idx[0]), int(idx[-1])  # idx ascending
+    start, stop = lo + a, hi + b + 1
+    seg = np.zeros(stop - start)
+    s0, s1 = max(start, 0), min(stop, x.size)
+    if s1 > s0:
+        seg[s0 - start : s1 - start] = x[s0:s1]
+    return _window_max(seg, 0, b - a)[idx - lo]
+
+
+SCREEN_CHUNK = 256  # candidate starts screened at a time, earliest first
+
+
 class _Book:
     """The contacts so far, with the start times still allowed per tracker and per spacecraft, and
     each spacecraft's tracked time per budget window (on the grid, for a fast budget screen)."""
@@ -108,12 +122,13 @@ class _Book:
         # budget (else infeasible); if even the worst window overlapping it does, it is feasible
         cw, n_c = self._window[sc], round(r.contact_s / self.dt)
         n_w, n_b = round(r.budget_window_s / self.dt), r.budget_s / self.dt + 1e-6
-        sure = _window_max(cw, -n_w + 1, n_c - 1)[cand] + n_c <= n_b
-        never = _window_max(cw, n_c - n_w, 0)[cand] + n_c > n_b
         mine = [c for c in self.contacts if c.spacecraft == sc]
-        for k, is_sure, is_never in zip(cand, sure, never, strict=True):
-            if is_sure or (not is_never and _within_budget(mine, t[k], t[k] + r.contact_s, r)):
-                return float(t[k])
+        for chunk in np.split(cand, np.arange(SCREEN_CHUNK, cand.size, SCREEN_CHUNK)):
+            sure = _window_max_at(cw, -n_w + 1, n_c - 1, chunk) + n_c <= n_b
+            never = _window_max_at(cw, n_c - n_w, 0, chunk) + n_c > n_b
+            for k, is_sure, is_never in zip(chunk, sure, never, strict=True):
+                if is_sure or (not is_never and _within_budget(mine, t[k], t[k] + r.contact_s, r)):
+                    return float(t[k])
         return None
 
 
