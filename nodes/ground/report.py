@@ -384,7 +384,7 @@ def plots(study: Study, out: Path) -> list[Path]:
     ax.set_ylabel("tracker")
     ax.set_title(f"{study.scenario.name}: visibility (grey) and schedule, case {longest.case.name}")
     ax.legend(loc="upper right", fontsize=8, ncol=4)
-    fig.tight_layout()
+    fig.subplots_adjust(left=0.08, right=0.98, top=0.92, bottom=0.12)  # fixed: tight_layout draws twice
     files.append(out / "schedule.png")
     fig.savefig(files[-1], dpi=110)
     plt.close(fig)
@@ -392,6 +392,7 @@ def plots(study: Study, out: Path) -> list[Path]:
         s = res.spacecraft[0]
         t = ref.arc.t[s.k_out] / HOUR
         fig, axes = plt.subplots(2, 1, figsize=(10, 7), sharex=True)
+        colour = {}  # one colour per contributor in both panels
         for ax, block, unit, scale in ((axes[0], slice(0, 3), "m", 1.0), (axes[1], slice(3, 6), "mm/s", 1e3)):
             tot = 3 * np.sqrt(np.trace(s.p_total[:, block, block], axis1=1, axis2=2)) * scale
             noise = 3 * np.sqrt(np.trace(s.p_noise[:, block, block], axis1=1, axis2=2)) * scale
@@ -399,7 +400,9 @@ def plots(study: Study, out: Path) -> list[Path]:
             ax.semilogy(t, tot, "k", lw=2, label="RSS + noise")
             ax.semilogy(t, noise, "k--", lw=1, label="noise")
             for j in np.argsort(-mags.max(axis=0))[:5]:
-                ax.semilogy(t, mags[:, j], lw=1, label=s.solution.consider[j].name)
+                name = s.solution.consider[j].name
+                c = colour.setdefault(name, f"C{len(colour) % 10}")
+                ax.semilogy(t, mags[:, j], lw=1, color=c, label=name)
             ax.axvline(ref.t_plan / HOUR, color="0.5", ls=":")
             ax.axvline(ref.t_exec / HOUR, color="0.5", ls="-.")
             ax.set_ylabel(f"{'position' if unit == 'm' else 'velocity'} error 3-sigma ({unit})")
@@ -407,7 +410,7 @@ def plots(study: Study, out: Path) -> list[Path]:
             ax.grid(True, which="both", alpha=0.3)
         axes[1].set_xlabel("time since epoch (h); dotted: planning, dash-dot: execution")
         axes[0].set_title(f"{study.scenario.name} {res.case.name} ({res.case.label}): {s.name}")
-        fig.tight_layout()
+        fig.subplots_adjust(left=0.09, right=0.98, top=0.95, bottom=0.08, hspace=0.08)
         files.append(out / f"history_{res.case.name}.png")
         fig.savefig(files[-1], dpi=100)
         plt.close(fig)
@@ -421,7 +424,7 @@ def plots(study: Study, out: Path) -> list[Path]:
             ax.set_title(f"{study.scenario.name} {res.case.name}: relative position (Appendix B)")
             ax.legend(fontsize=8)
             ax.grid(True, which="both", alpha=0.3)
-            fig.tight_layout()
+            fig.subplots_adjust(left=0.09, right=0.98, top=0.9, bottom=0.13)
             files.append(out / f"relative_{res.case.name}.png")
             fig.savefig(files[-1], dpi=100)
             plt.close(fig)
