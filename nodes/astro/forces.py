@@ -22,6 +22,7 @@ import numpy as np
 from nodes.astro import atmosphere, srp
 from nodes.astro.constants import EARTH_SHADOW_RADIUS, GM_MOON, GM_SUN, MU_EARTH, OMEGA_EARTH
 from nodes.astro.ephemeris import SOURCES, SunMoonTable, third_body_terms
+from nodes.astro.gravity import FIELDS, SHIPPED_DEGREE, GravityField
 from nodes.config import require
 
 if TYPE_CHECKING:
@@ -29,7 +30,6 @@ if TYPE_CHECKING:
     from nodes.astro.time import Epoch
 
 THIRD_BODIES = ("sun", "moon")
-SHIPPED_DEGREE = 21  # nodes/astro/data/jgm2_21.txt
 _GM = {"sun": GM_SUN, "moon": GM_MOON}
 # Drag is evaluated only below 3000 km altitude: above it both density models give < 1e-18 kg/m^3,
 # i.e. a drag acceleration < 1e-15 m/s^2 for MMS.
@@ -41,7 +41,8 @@ _EYE3 = np.eye(3)
 
 @dataclass(frozen=True)
 class ForceModelConfig:
-    """What a force model includes. ``gravity_degree = 0`` is a point-mass Earth."""
+    """What a force model includes. ``gravity_degree = 0`` is a point-mass Earth; ``gravity_model``
+    names a shipped field (``nodes.astro.gravity.FIELDS``: "jgm2", "jgm3")."""
 
     gravity_degree: int = 21
     gravity_order: int = 21
@@ -50,11 +51,13 @@ class ForceModelConfig:
     drag: str | None = "exponential"
     srp: bool = True
     shadow: bool = True
+    gravity_model: str = "jgm2"
 
     def __post_init__(self) -> None:
         degree, order = self.gravity_degree, self.gravity_order
         ok = isinstance(degree, int) and 0 <= degree <= SHIPPED_DEGREE
-        require(ok, "gravity_degree", degree, f"an integer 0..{SHIPPED_DEGREE} (the shipped JGM-2 field)")
+        require(ok, "gravity_degree", degree, f"an integer 0..{SHIPPED_DEGREE} (the shipped fields)")
+        require(self.gravity_model in FIELDS, "gravity_model", self.gravity_model, f"one of {tuple(FIELDS)}")
         require(
             isinstance(order, int) and 0 <= order <= degree,
             "gravity_order",
@@ -123,15 +126,11 @@ class _Sum:
 
 
 class EarthGravity:
-    """The Earth's gravity, central term included: the JGM-2 field to (degree, order), evaluated
-    Earth-fixed and rotated back (a = R^T a_ef, G = R^T G_ef R), or a point mass below degree 2."""
+    """The Earth's gravity, central term included: a shipped field (``model``) to (degree, order),
+    evaluated Earth-fixed and rotated back (a = R^T a_ef, G = R^T G_ef R), or a point mass below degree 2."""
 
-    def __init__(self, degree: int, order: int) -> None:
-        self.field = None
-        if degree >= 2:
-            from nodes.astro.gravity import GravityField
-
-            self.field = GravityField(degree, order)
+    def __init__(self, degree: int, order: int, model: str = "jgm2") -> None:
+        self.field = GravityField(degree, order, model=model) if degree >= 2 else None
 
     def terms(self, tt: _Time, r: np.ndarray, gradient: bool) -> tuple[np.ndarray, np.ndarray | None]:
         """Acceleration (N, 3) at EME2000 positions r (N, 3) and, with ``gradient``, da/dr (N, 3, 3)."""
@@ -296,7 +295,7 @@ class ForceModel:
         from nodes.astro.frames import EarthRotation
 
         self.config, self.epoch = config, epoch
-        self.gravity = EarthGravity(config.gravity_degree, config.gravity_order)
+        self.gravity = EarthGravity(config.gravity_degree, config.gravity_order, config.gravity_model)
         self.terms: list = []
         if config.third_bodies:
             self.terms.append(ThirdBodies(config.third_bodies))

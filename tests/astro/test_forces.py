@@ -237,7 +237,8 @@ def test_force_model_tables_rebuilt_per_chunk_give_the_same_forces():
 @pytest.mark.parametrize(
     ("field", "value", "message"),
     [
-        ("gravity_degree", 30, r"gravity_degree: 30: must be an integer 0..21"),
+        ("gravity_degree", 31, r"gravity_degree: 31: must be an integer 0..30"),
+        ("gravity_model", "egm96", r"gravity_model: 'egm96': must be one of"),
         ("gravity_order", 9, r"gravity_order: 9: must be an integer 0..gravity_degree"),
         ("third_bodies", ("venus",), r"third_bodies: 'venus': must be in \('sun', 'moon'\)"),
         ("ephemeris", "de430", r"ephemeris: 'de430': must be one of"),
