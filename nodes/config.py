@@ -144,6 +144,14 @@ def check_value(value: Any, kind: Any, field: str) -> Any:
         if not isinstance(value, Mapping):
             raise FieldError(field, value, "expected a mapping")
         return dict(value)
+    if kind is list:
+        if not isinstance(value, list):
+            raise FieldError(field, value, "expected a list")
+        return value
+    if isinstance(kind, tuple):  # one of several plain types, e.g. (str, int)
+        if isinstance(value, bool) or not isinstance(value, kind):
+            raise FieldError(field, value, f"expected {' or '.join(_name(k) for k in kind)}")
+        return value
     return value
 
 
@@ -196,9 +204,11 @@ class Fields:
         self.source, self.data, self.where = source, data, where
 
     def path(self, key: str | int) -> str:
+        """The field ``key`` of this mapping by its path in the file (a ``where`` ending in ": " names a
+        mapping read like a file of its own, e.g. ``variants[0].set: orbit.raan_deg``)."""
         if isinstance(key, int):
             return f"{self.where}[{key}]"
-        return f"{self.where}.{key}" if self.where else key
+        return f"{self.where}.{key}" if self.where and not self.where.endswith(": ") else f"{self.where}{key}"
 
     def fail(self, key: str | int, problem: str, value: Any = REQUIRED) -> typing.NoReturn:
         where = self.path(key) if key != "" else self.where or "top level"
@@ -225,19 +235,33 @@ class Fields:
             if key not in allowed:
                 self.fail(key, f"unknown field (known: {', '.join(sorted(allowed))})", self.data[key])
 
-    def get(self, key: str, kind: Any, default: Any = REQUIRED) -> Any:
-        """The value at ``key`` as the annotation ``kind`` wants it; ``default`` when missing or null."""
+    def get(
+        self, key: str, kind: Any, default: Any = REQUIRED, check=None, problem: str = "invalid value"
+    ) -> Any:
+        """The value at ``key`` as the annotation ``kind`` wants it (``default`` when missing or null),
+        and, if ``check`` is given, for which ``check(value)`` holds (else ``key: value: problem``)."""
         if key not in self.data or (self.data[key] is None and default is not REQUIRED):
             if default is REQUIRED:
                 self.fail(key, "missing (required)")
             return default
         try:
-            return check_value(self.data[key], kind, key)
+            value = check_value(self.data[key], kind, key)
         except FieldError as exc:
             self.error(exc)
+        if check is not None and not check(value):
+            self.fail(key, problem, value)
+        return value
 
-    def number(self, key: str, default: Any = REQUIRED) -> float:
-        return self.get(key, float, default)
+    def number(self, key: str, default: Any = REQUIRED, check=None, problem: str = "invalid value") -> float:
+        return self.get(key, float, default, check, problem)
+
+    def names(self, key: str, allowed, default: Any = REQUIRED) -> tuple[str, ...]:
+        """A list of names at ``key``, each one of ``allowed``."""
+        value = self.get(key, list, default)
+        for v in value:
+            if v not in allowed:
+                self.fail(key, f"entries must be among {', '.join(allowed)}", v)
+        return tuple(value)
 
     def check(self, key: str, value: Any, ok: bool, problem: str) -> Any:
         """``value`` (read from ``key``) if ``ok``, else the error ``key: value: problem``."""
