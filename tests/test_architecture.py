@@ -19,6 +19,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from msgs_py import contract
+
 ROOT = Path(__file__).resolve().parents[1]
 CORE = ("nodes.errors", "nodes.config", "nodes.rng", "nodes.rosenv", "nodes.astro", "nodes.bag")
 
@@ -97,6 +99,22 @@ def test_no_import_runs_upward_or_across_roles() -> None:
                 sideways.add((module, target))
     assert not upward, "\n".join(sorted(upward))
     assert not sideways, sorted(sideways)
+
+
+def test_topic_names_are_spelled_only_in_the_contract() -> None:
+    """The table is the one place a topic is named: every other module takes the name from its row."""
+    names = {t.name for t in contract.TOPICS}
+    relative = [t.name for t in contract.TOPICS if t.per_spacecraft]
+    spelled = []
+    for module, path in _modules().items():
+        if module == "msgs_py.contract":
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and isinstance(node.value, str):
+                text = node.value  # a literal, or a literal part of an f-string
+                if text in names or any(text.endswith(f"/{name}") for name in relative):
+                    spelled.append(f"{module}:{node.lineno}: {text!r}")
+    assert not spelled, "\n".join(spelled)
 
 
 def test_rclpy_is_started_only_through_rosenv() -> None:

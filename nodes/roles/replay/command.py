@@ -7,7 +7,7 @@ import datetime as dt
 import json
 from pathlib import Path
 
-from msgs_py.contract import DIAGNOSTICS, RECORDER, outputs_of, producer_of
+from msgs_py.contract import DIAGNOSTICS, RECORDER, outputs_of, producer_of, split_topic
 from nodes.bag import SCENARIO_KEY
 
 RERUNNABLE = ("geons",)
@@ -80,11 +80,7 @@ def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
     seed = int(meta.get("navloop.seed", scenario.seed))
     rerun = spacecraft_nodes(scenario.names, (args.rerun,))
     replaced = {t.name for t in outputs_of(args.rerun) if t is not DIAGNOSTICS}
-    inputs = [
-        t
-        for t in topic_types(args.bag)
-        if not t.endswith("/diagnostics") and t.split("/", 2)[-1] not in replaced
-    ]
+    inputs = [t for t in topic_types(args.bag) if split_topic(t)[1] not in {*replaced, DIAGNOSTICS.name}]
     names = [p.name for p in rerun]
     replay = Process(
         "nodes.roles.replay",
