@@ -14,11 +14,14 @@ Runs, one after the other (one heavy job at a time), inside a private network na
 Usage::
 
     python tests/tools/identity.py record DIR [--only NAME ...]   # DIR/digests.json (+ the bags)
+    python tests/tools/identity.py record DIR --batch-only         # the models without ROS only
     python tests/tools/identity.py compare A/digests.json B/digests.json
 
 Bags are read with rosbags directly. The tool runs the checkout it lives in (its ``nodes`` first on the
 path, commands started in it), so a clone at another commit can be checked with any navloop
-environment. ``compare`` prints one line per entry and exits 1 on a difference.
+environment. ``compare`` prints one line per entry and exits 1 on a difference; ``--batch-only`` on either side
+compares the batch streams with the other side's batch or bag streams (a full record checks its own
+batch run against its bags, so two batch records that agree stand for their bags).
 """
 
 from __future__ import annotations
@@ -127,7 +130,7 @@ def batch_digest(scenario_path: Path) -> dict[str, str]:
     return digests.result("batch topic")
 
 
-def record(out_dir: Path, only: list[str]) -> None:
+def record(out_dir: Path, only: list[str], batch_only: bool = False) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_DOMAIN_ID", str(200 + os.getpid() % 32))  # clear of the suite's 1..100
     digests: dict[str, dict[str, str]] = {}
@@ -135,6 +138,12 @@ def record(out_dir: Path, only: list[str]) -> None:
     for path in SCENARIOS:
         name = path.stem
         if only and name not in only:
+            continue
+        if batch_only:
+            t0 = time.monotonic()
+            digests[name] = batch_digest(path)
+            seconds[f"batch {name}"] = time.monotonic() - t0
+            print(f"{name}: {len(digests[name])} batch digests", flush=True)
             continue
         bag = out_dir / "bags" / name
         if bag.exists():
@@ -150,7 +159,7 @@ def record(out_dir: Path, only: list[str]) -> None:
         seconds[f"batch {name}"] = time.monotonic() - t0
         digests[name] = d
         print(f"{name}: {len(d)} digests", flush=True)
-    for path in LINCOV:
+    for path in [] if batch_only else LINCOV:
         name = f"lincov/{path.stem}"
         if only and name not in only:
             continue
@@ -161,31 +170,51 @@ def record(out_dir: Path, only: list[str]) -> None:
     git = ["git", "-C", str(ROOT)]
     commit = subprocess.run([*git, "rev-parse", "HEAD"], capture_output=True, text=True).stdout.strip()
     dirty = bool(subprocess.run([*git, "status", "--porcelain"], capture_output=True, text=True).stdout)
-    result = {"commit": commit, "dirty": dirty, "seconds": seconds, "digests": digests}
+    result = {
+        "commit": commit,
+        "dirty": dirty,
+        "batch_only": batch_only,
+        "seconds": seconds,
+        "digests": digests,
+    }
     (out_dir / "digests.json").write_text(json.dumps(result, indent=1) + "\n")
     print(f"wrote {out_dir / 'digests.json'}")
 
 
 def compare(a_path: Path, b_path: Path) -> int:
-    """Entry by entry; and in B, each batch stream against the bag's."""
-    a, b = (json.loads(Path(p).read_text())["digests"] for p in (a_path, b_path))
+    """Entry by entry; and in B (a full record), each batch stream against the bag's."""
+    records = [json.loads(Path(p).read_text()) for p in (a_path, b_path)]
+    a, b = (r["digests"] for r in records)
+    partial = any(r.get("batch_only") for r in records)
     bad = 0
     for group in sorted(set(a) | set(b)):
         da, db = a.get(group, {}), b.get(group, {})
+        batch = {k: v for k, v in db.items() if k.startswith("batch topic ")}
+        own = not records[1].get("batch_only")  # B holds bags to check its batch run against
+        unequal = [k for k, v in batch.items() if own and db.get(k.removeprefix("batch ")) != v]
+        if partial:  # the batch streams on both sides, a bag's stream standing for its batch run's
+            if group not in a or group not in b:
+                print(f"{group}: not compared (not in the batch-only record)")
+                continue
+            da, db = (_as_batch(d) for d in (da, db))
         keys = sorted(set(da) | set(db))
         diff = [k for k in keys if da.get(k) != db.get(k)]
         verdict = "identical" if not diff else "DIFFERENT"
         print(f"{group}: {verdict} ({len(keys) - len(diff)}/{len(keys)} equal)")
         for k in diff:
             print(f"    {k}: {da.get(k, '-')[:12]} vs {db.get(k, '-')[:12]}")
-        batch = {k: v for k, v in db.items() if k.startswith("batch topic ")}
-        unequal = [k for k, v in batch.items() if db.get(k.removeprefix("batch ")) != v]
-        if batch:
+        if batch and own:
             print(f"    batch run = ROS run: {len(batch) - len(unequal)}/{len(batch)} streams")
         for k in unequal:
             print(f"    batch differs from the bag: {k}")
         bad += bool(diff) + bool(unequal)
     return 1 if bad else 0
+
+
+def _as_batch(d: dict[str, str]) -> dict[str, str]:
+    """The batch streams of a record: its own, or else (a full record) the bag's streams they equal."""
+    batch = {k: v for k, v in d.items() if k.startswith("batch topic ")}
+    return batch or {f"batch {k}": v for k, v in d.items() if k.startswith("topic ")}
 
 
 def main() -> int:
@@ -194,6 +223,7 @@ def main() -> int:
     r = sub.add_parser("record")
     r.add_argument("dir", type=Path)
     r.add_argument("--only", nargs="*", default=[], help="scenario stems (or lincov/STEM) to record")
+    r.add_argument("--batch-only", action="store_true", help="only the models without ROS (no bags)")
     c = sub.add_parser("compare")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
@@ -201,7 +231,7 @@ def main() -> int:
     if args.command == "compare":
         return compare(args.a, args.b)
     _in_private_netns()
-    record(args.dir.resolve(), args.only)
+    record(args.dir.resolve(), args.only, args.batch_only)
     return 0
 
 
