@@ -15,6 +15,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "nodes.doctor.command",
         "check the ROS 2 environment and a loopback publish/subscribe round trip",
     ),
+    "env": ("nodes.doctor.env_command", "print the environment your own ROS 2 node needs to join a run"),
     "run": ("nodes.launch.command", "run a scenario: every node as its own process, recorded to a bag"),
     "replay": ("nodes.replay.command", "republish a bag under /clock, or rerun the estimator on its inputs"),
     "recover": ("nodes.recorder.command", "rebuild a valid bag from the MCAP file of a killed recorder"),

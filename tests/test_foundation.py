@@ -8,31 +8,59 @@ import sys
 
 import numpy as np
 import pytest
+from progress_wait import navloop
 
 from nodes.rng import component_rng
-from nodes.rosenv import child_env, discovery_range, domain_id
+from nodes.rosenv import child_env, discovery_range, domain_id, network
 
 
 def _navloop(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess:
-    return subprocess.run(
-        [sys.executable, "-m", "nodes.cli", *args], capture_output=True, text=True, timeout=60, env=env
-    )
+    return navloop(*args, env=env or dict(os.environ))
 
 
-def test_safe_default_and_user_override() -> None:
-    assert child_env(base={})["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "LOCALHOST"
+def test_network_modes_decide_transport_and_range() -> None:
+    env = child_env(base={"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST", "ROS_LOCALHOST_ONLY": "1"})
+    # shared memory only; LOCALHOST would make rmw add a UDP transport, so the user's range is replaced
     assert (
-        child_env(base={"ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})["ROS_AUTOMATIC_DISCOVERY_RANGE"]
-        == "SUBNET"
+        env["FASTDDS_BUILTIN_TRANSPORTS"] == "SHM"
+        and env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
     )
+    assert "ROS_LOCALHOST_ONLY" not in env and env["NAVLOOP_NETWORK"] == "shm"
+    env = child_env(base={"NAVLOOP_NETWORK": "loopback", "ROS_AUTOMATIC_DISCOVERY_RANGE": "SUBNET"})
+    assert (env["FASTDDS_BUILTIN_TRANSPORTS"], env["ROS_AUTOMATIC_DISCOVERY_RANGE"]) == ("UDPv4", "LOCALHOST")
+    env = child_env(base={"NAVLOOP_NETWORK": "subnet"})
+    assert (env["FASTDDS_BUILTIN_TRANSPORTS"], env["ROS_AUTOMATIC_DISCOVERY_RANGE"]) == ("DEFAULT", "SUBNET")
+    assert (
+        child_env(base={"FASTRTPS_DEFAULT_PROFILES_FILE": "/mine.xml"})["FASTRTPS_DEFAULT_PROFILES_FILE"]
+        == "/mine.xml"
+    )
+    with pytest.raises(ValueError, match="NAVLOOP_NETWORK='wifi'"):
+        network({"NAVLOOP_NETWORK": "wifi"})
     assert discovery_range({}) == "SUBNET"  # rmw's own default, which navloop never leaves in place
 
 
 def test_importing_nodes_applies_the_default() -> None:
-    env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
-    code = "import os, nodes; print(os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
+    env = {
+        k: v for k, v in os.environ.items() if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "NAVLOOP_NETWORK")
+    }
+    code = "import os, nodes; print(os.environ['FASTDDS_BUILTIN_TRANSPORTS'], os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
-    assert out.stdout.strip() == "LOCALHOST"
+    assert out.stdout.strip() == "SHM SYSTEM_DEFAULT"
+
+
+def test_env_prints_what_a_node_needs_to_join() -> None:
+    out = _navloop("env", "--domain", "150")
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.splitlines() == [
+        "export ROS_DOMAIN_ID=150",
+        "export FASTDDS_BUILTIN_TRANSPORTS=SHM",
+        "export ROS_AUTOMATIC_DISCOVERY_RANGE=SYSTEM_DEFAULT",
+        "unset ROS_LOCALHOST_ONLY FASTRTPS_DEFAULT_PROFILES_FILE",
+    ]
+    out = _navloop("env", "--domain", "150", "--network", "loopback")
+    assert "export FASTDDS_BUILTIN_TRANSPORTS=UDPv4" in out.stdout
+    out = _navloop("env", "--domain", "300")
+    assert out.returncode == 2 and out.stderr.strip() == "navloop env: --domain 300: outside 0..232"
 
 
 def test_domain_id_validation() -> None:
@@ -48,7 +76,8 @@ def test_domain_id_validation() -> None:
 def test_doctor_passes_with_a_measured_round_trip() -> None:
     out = _navloop("doctor", "--pings", "10")
     assert out.returncode == 0, out.stderr
-    assert "discovery range  LOCALHOST" in out.stdout
+    assert "network          shm: shared memory only" in out.stdout
+    assert "self-test inet   none" in out.stdout  # the two processes held no IPv4/IPv6 socket
     line = next(ln for ln in out.stdout.splitlines() if ln.startswith("self-test"))
     median_ms = float(line.split("median ")[1].split(" ms")[0])
     assert 0.0 < median_ms < 100.0

@@ -27,6 +27,7 @@ class SelfTestResult:
     reason: str = ""
     round_trips_ms: tuple[float, ...] = ()
     discovery_s: float = float("nan")
+    sockets: tuple[str, ...] = ()  # IPv4/IPv6 sockets the two processes held during the exchange
 
     @property
     def median_ms(self) -> float:
@@ -78,7 +79,15 @@ def run_selftest(
     )
     pub = node.create_publisher(Header, PING, _reliable_qos())
     try:
-        return _exchange(node, executor, pub, received, child, n_pings, timeout_s)
+        result = _exchange(node, executor, pub, received, child, n_pings, timeout_s)
+        from nodes.doctor.procnet import inet_sockets
+
+        result.sockets = tuple(
+            f"{who} {sock}"
+            for who, pid in (("doctor", os.getpid()), ("echo", child.pid))
+            for sock in inet_sockets(pid)
+        )
+        return result
     finally:
         child.terminate()
         try:
@@ -129,7 +138,9 @@ def main() -> int:
     if args.echo:
         return _echo(args.echo)
     result = run_selftest(args.pings)
-    print(f"ok={result.ok} median_rtt_ms={result.median_ms:.3f} reason={result.reason}")
+    print(
+        f"ok={result.ok} median_rtt_ms={result.median_ms:.3f} inet_sockets={len(result.sockets)} reason={result.reason}"
+    )
     return 0 if result.ok else 1
 
 
