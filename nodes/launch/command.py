@@ -5,12 +5,47 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import os
+import shutil
 from pathlib import Path
+
+from nodes.launch.watchdog import STALL_S
+
+SEED_MAX = 2**63 - 1  # ROS integer parameters are int64
+LOW_SPACE_BYTES = 4 << 20  # free space under which a failed run is put down to a full disk
+
+
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """The options of every command that runs nodes under the launcher (run, replay --rerun)."""
+    parser.add_argument(
+        "--domain",
+        type=int,
+        help="ROS domain of the run (default: ROS_DOMAIN_ID if set, else the first free one of 101..199)",
+    )
+    add_network_option(parser)
+    parser.add_argument(
+        "--stall-timeout",
+        type=float,
+        default=STALL_S,
+        metavar="S",
+        help=f"stop the run, naming the node, when a node has had inputs to process for S wall seconds "
+        f"without progress (default {STALL_S:.0f}; 0: never). A stopped node (SIGSTOP, debugger) is waited for",
+    )
+    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+def add_network_option(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--network",
+        choices=["shm", "loopback", "subnet"],
+        help="how the processes talk (default: NAVLOOP_NETWORK, else shm: shared memory only, no socket; "
+        "loopback: UDP on 127.0.0.1; subnet: UDP on every interface, traffic leaves this machine)",
+    )
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("scenario", type=Path, help="scenario YAML file (see scenarios/README.md)")
-    parser.add_argument("--seed", type=int, help="override the scenario's seed")
+    parser.add_argument("--seed", type=int, help=f"override the scenario's seed (0..{SEED_MAX})")
     parser.add_argument("--out", type=Path, help="run directory (default bags/<scenario>-<seed>-<UTC time>)")
     parser.add_argument(
         "--rate", type=float, default=0.0, help="pace at RATE x real time (default: as fast as possible)"
@@ -22,7 +57,30 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=["geons"],
         help="roles NOT started: you run your own estimator on the same topics (see README)",
     )
-    parser.add_argument("--quiet", action="store_true", help="no progress lines")
+    parser.add_argument(
+        "--external-quiet-s",
+        type=float,
+        default=30.0,
+        metavar="S",
+        help="an external node that publishes no progress is recorded until S wall seconds after its last "
+        "message, once the navloop nodes are done (default 30)",
+    )
+    add_run_options(parser)
+
+
+def apply_network(args: argparse.Namespace) -> str:
+    """Put the chosen network mode in this process's environment (before rclpy starts); the mode."""
+    from nodes.cli import UserError
+    from nodes.rosenv import NETWORK_VAR, apply_safe_defaults, network
+
+    if getattr(args, "network", None):
+        os.environ[NETWORK_VAR] = args.network
+    try:
+        mode = network()
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    apply_safe_defaults()
+    return mode
 
 
 def run(args: argparse.Namespace) -> int:
@@ -32,13 +90,18 @@ def run(args: argparse.Namespace) -> int:
 
     scenario = load_scenario(args.scenario)
     seed = scenario.seed if args.seed is None else args.seed
+    if not 0 <= seed <= SEED_MAX:
+        raise UserError(f"--seed {seed}: must be an integer in 0..{SEED_MAX}")
     if args.rate < 0:
         raise UserError(f"--rate {args.rate}: must be >= 0")
+    if args.external_quiet_s < 0:
+        raise UserError(f"--external-quiet-s {args.external_quiet_s}: must be >= 0")
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or Path("bags") / f"{scenario.name}-{seed}-{stamp}"
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
     if out.exists() and any(out.iterdir()):
         raise UserError(f"--out {out}: exists and is not empty")
-    out.mkdir(parents=True, exist_ok=True)
     graph = build_graph(
         scenario.names,
         str(args.scenario.resolve()),
@@ -46,34 +109,77 @@ def run(args: argparse.Namespace) -> int:
         str(out.resolve()),
         args.rate,
         tuple(args.external),
+        args.external_quiet_s,
     )
-    print(
-        f"navloop run: {scenario.name} ({', '.join(scenario.names)}), seed {seed}, {len(graph)} processes -> {out}"
+    outcome = supervise(
+        graph, out, scenario, args, f"{scenario.name} ({', '.join(scenario.names)}), seed {seed}"
     )
-    outcome = supervise(graph, out, scenario, args.quiet)
     return report_run(out, outcome, str(args.scenario), seed)
 
 
-def supervise(graph, out: Path, scenario, quiet: bool):
-    """Run a graph of processes on a ROS domain of its own; the Outcome."""
+def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
+    """Run a graph of processes on a ROS domain of its own; the Outcome. The domain is chosen and
+    printed before anything starts (an external node can be started with it first)."""
     from msgs_py.convert import Codec
+    from nodes.cli import UserError
     from nodes.launch.domain import acquire_domain
     from nodes.launch.supervisor import Supervisor
 
-    lock = acquire_domain()
-    print(f"ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to watch this run)")
+    mode = apply_network(args)
+    lock = acquire_domain(domain=args.domain)
     try:
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UserError(f"--out {out}: cannot create it: {exc.strerror}") from None
+        started = [p for p in graph if not p.external]
+        print(f"navloop run: {what}, {len(started)} processes -> {out}")
+        print(
+            f'ROS domain {lock.domain}, network {mode} (to join: eval "$(navloop env --domain {lock.domain})")'
+        )
+        for p in graph:
+            if p.external:
+                print(
+                    f"external {p.name}: start it now on ROS domain {lock.domain}; simulated time starts once it "
+                    f"subscribes to {', '.join(p.subscribes)} (it publishes {', '.join(p.publishes[:-1])})",
+                    flush=True,
+                )
         return Supervisor(
-            graph, out / "logs", Codec(scenario.epoch), scenario.duration_s, quiet, lock.domain
+            graph,
+            out / "logs",
+            Codec(scenario.epoch),
+            scenario.duration_s,
+            args.quiet,
+            lock.domain,
+            stall_s=args.stall_timeout if args.stall_timeout > 0 else float("inf"),
+            lock_fd=lock.fileno(),
         ).run()
     finally:
-        lock.release()
+        lock.release()  # the nodes hold it on until the last of them exits
+
+
+def _last_line(path: Path) -> str:
+    try:
+        lines = [ln for ln in path.read_text(errors="replace").splitlines() if ln.strip()]
+    except OSError:
+        return ""
+    return lines[-1].strip() if lines else ""
+
+
+def _disk_full(out: Path) -> bool:
+    try:
+        return shutil.disk_usage(out).free < LOW_SPACE_BYTES
+    except OSError:
+        return False
 
 
 def report_run(out: Path, outcome, label: str, seed: int) -> int:
     """Print the run summary, write ``run.json``; 0 if every node succeeded and nothing was lost."""
     counts_path = out / "counts.json"
-    counts = json.loads(counts_path.read_text()) if counts_path.exists() else {}
+    try:
+        counts = json.loads(counts_path.read_text()) if counts_path.exists() else {}
+    except (OSError, ValueError):
+        counts = {}
     lost = {t: c for t, c in counts.items() if c["published"] is not None and c["published"] != c["recorded"]}
     summary = {
         "scenario": label,
@@ -84,21 +190,38 @@ def report_run(out: Path, outcome, label: str, seed: int) -> int:
         "speed_up": round(outcome.sim_s / outcome.wall_s, 1) if outcome.wall_s else None,
         "messages_recorded": sum(c["recorded"] for c in counts.values()),
         "peak_rss_mb": {k: round(v, 1) for k, v in outcome.peak_rss_mb.items()},
-        "cpu_s": outcome.cpu_s,  # per process, sampled every 0.2 s (the last fraction of a second is missed)
+        "cpu_s": outcome.cpu_s,  # per process, sampled every 2 s (the last seconds are missed)
         "exit_codes": outcome.exit_codes,
         "interrupted": outcome.interrupted,
+        "stalled": outcome.stalled,
         "counts": counts,
     }
-    (out / "run.json").write_text(json.dumps(summary, indent=1))
+    try:
+        (out / "run.json").write_text(json.dumps(summary, indent=1))
+    except OSError as exc:
+        print(f"navloop: cannot write {out / 'run.json'}: {exc.strerror}")
     _print_summary(summary, lost)
     if outcome.interrupted:
         print("navloop: interrupted; the bag holds everything recorded up to the interrupt")
         return 130
+    if outcome.stalled:
+        print(f"navloop: FAILED: the run stalled ({'; '.join(outcome.stalled)})")
+        return 1
     if outcome.failed:
-        logs = ", ".join(
-            str(out / "logs" / (n.strip("/").replace("/", "_") + ".log")) for n in outcome.failed
-        )
-        print(f"navloop: FAILED node(s) {', '.join(outcome.failed)}; see {logs}")
+        from nodes.launch.supervisor import log_name
+
+        said = []
+        for name in outcome.failed:
+            log = out / "logs" / log_name(name)
+            why = _last_line(log)
+            said.append(why)
+            print(f"navloop: FAILED node {name} (exit {outcome.exit_codes[name]}){f': {why}' if why else ''}; see {log}")
+        if _disk_full(out):
+            closed = any("bag was closed" in why for why in said)
+            print(
+                f"navloop: FAILED: {out}: no space left on device; the run was stopped"
+                + ("" if closed else f". 'navloop recover {out}' makes what was recorded a valid bag")
+            )
         return 1
     if lost or not counts:
         print(
@@ -119,7 +242,16 @@ def _print_summary(s: dict, lost: dict) -> None:
     width = max((len(t) for t in s["counts"]), default=10)
     print(f"{'topic':<{width}}  published  recorded")
     for topic, c in s["counts"].items():
-        mark = "  <- LOST" if topic in lost else ""
+        mark = "  <- LOST" if topic in lost else ("  (external)" if "external" in c else "")
         print(
             f"{topic:<{width}}  {c['published'] if c['published'] is not None else '-':>9}  {c['recorded']:>8}{mark}"
         )
+    external: dict[str, list[int]] = {}
+    for c in s["counts"].values():
+        if "external" in c:
+            node = c["external"]["node"]
+            external.setdefault(node, [0, c["external"]["ended_by"]])[0] += c["recorded"]
+    for node, (n, ended_by) in external.items():
+        print(f"external {node}: {n} messages recorded; recording ended by {ended_by}")
+        if n == 0:
+            print(f"navloop: WARNING: nothing recorded from the external {node}")

@@ -1,8 +1,13 @@
 """One ROS domain per run: two navloop runs on one machine must never hear each other.
 
-A run takes ``ROS_DOMAIN_ID`` from the environment when the user set it, else the first free one of
-DOMAINS; "free" means no other navloop run on this machine holds its lock file (``flock``, released
-by the kernel when the process ends, also on a crash).
+A run takes its domain from ``--domain`` or ``ROS_DOMAIN_ID`` when the user names one, else the first
+free one of DOMAINS; "free" means no other navloop run holds its lock file (``flock``, released by the
+kernel when the last process holding it ends, also on a crash). The launcher passes the lock to every
+node it starts, so a domain stays taken while any process of its run is alive.
+
+The locks live in ``/dev/shm``: Fast DDS's shared-memory transport meets every process that shares
+that directory, across network namespaces, so the domain must be unique among them, not only within
+one network namespace.
 """
 
 from __future__ import annotations
@@ -15,16 +20,17 @@ from pathlib import Path
 from nodes.errors import UserError
 
 DOMAINS = range(101, 200)  # clear of 0 (everyone's default) and of the test suite's 1..100
+SHM_DIR = Path("/dev/shm")
 
 
-def _lock_dir() -> Path:
-    """One lock directory per network namespace: DDS traffic never crosses namespaces, so runs in
-    different ones (e.g. parallel test sessions) may use the same domain."""
-    try:
-        netns = os.stat("/proc/self/ns/net").st_ino
-    except OSError:
-        netns = 0
-    return Path(tempfile.gettempdir()) / f"navloop-domains-{netns}"
+def lock_dir() -> Path:
+    """Where the domain locks live: beside the shared-memory segments they keep apart."""
+    base = SHM_DIR if SHM_DIR.is_dir() else Path(tempfile.gettempdir())
+    path = base / "navloop-domains"
+    if not path.is_dir():
+        path.mkdir(exist_ok=True)
+        os.chmod(path, 0o1777)  # shared by every user's runs, like /tmp
+    return path
 
 
 class DomainLock:
@@ -32,19 +38,24 @@ class DomainLock:
         self.domain = domain
         self._handle = handle
 
+    def fileno(self) -> int:
+        """The locked file's descriptor: a child that inherits it keeps the domain taken."""
+        return self._handle.fileno()
+
     def release(self) -> None:
         self._handle.close()
 
 
 def _try_lock(domain: int) -> DomainLock | None:
-    lock_dir = _lock_dir()
-    lock_dir.mkdir(exist_ok=True)
-    handle = open(lock_dir / f"{domain}.lock", "a+")  # noqa: SIM115  (held for the run's lifetime)
+    path = lock_dir() / f"{domain}.lock"
+    handle = open(path, "a+")  # noqa: SIM115  (held for the run's lifetime)
     try:
         fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
     except OSError:
         handle.close()
         return None
+    if path.stat().st_mode & 0o666 != 0o666:
+        os.chmod(path, 0o666)
     handle.seek(0)
     handle.truncate()
     handle.write(str(os.getpid()))
@@ -52,25 +63,41 @@ def _try_lock(domain: int) -> DomainLock | None:
     return DomainLock(domain, handle)
 
 
-def acquire_domain(env: dict[str, str] = os.environ) -> DomainLock:
-    """Lock the run's ROS domain: the user's ``ROS_DOMAIN_ID`` if set, else a free one."""
+def holder(domain: int) -> str:
+    """The pid written by the run that holds ``domain`` (for messages), or ''."""
+    try:
+        return (lock_dir() / f"{domain}.lock").read_text().strip()
+    except OSError:
+        return ""
+
+
+def acquire_domain(
+    env: dict[str, str] = os.environ, domain: int | None = None, domains: range = DOMAINS
+) -> DomainLock:
+    """Lock the run's ROS domain: ``domain``, else the user's ``ROS_DOMAIN_ID`` if set, else a free
+    one of ``domains``."""
     from nodes.rosenv import domain_id
 
-    if env.get("ROS_DOMAIN_ID", "").strip():
+    if domain is None and env.get("ROS_DOMAIN_ID", "").strip():
         try:
             domain = domain_id(env)
         except ValueError as exc:
             raise UserError(str(exc)) from None
+    if domain is not None:
+        if not 0 <= domain <= 232:
+            raise UserError(f"ROS domain {domain}: outside 0..232")
         lock = _try_lock(domain)
         if lock is None:
+            pid = holder(domain)
             raise UserError(
-                f"ROS_DOMAIN_ID={domain} is in use by another navloop run on this machine; choose another"
+                f"ROS domain {domain} is in use by another navloop run on this machine"
+                f"{f' (pid {pid})' if pid else ''}; choose another"
             )
         return lock
-    for domain in DOMAINS:
-        lock = _try_lock(domain)
+    for candidate in domains:
+        lock = _try_lock(candidate)
         if lock is not None:
             return lock
     raise UserError(
-        f"no free ROS domain in {DOMAINS.start}..{DOMAINS.stop - 1}: too many navloop runs at once"
+        f"no free ROS domain in {domains.start}..{domains.stop - 1}: too many navloop runs at once"
     )

@@ -42,6 +42,8 @@ class Process:
     subscribes: list[str] = field(default_factory=list)
     watches: list[str] = field(default_factory=list)  # nodes whose progress records it follows
     speaks_for: list[str] = field(default_factory=list)  # nodes whose progress it publishes (replay)
+    external: bool = False  # run by the user, not started: its subscriptions are waited for at start
+    open_end: bool = False  # its end waits for external nodes (the recorder of a run with one)
 
     def argv(self, python: str) -> list[str]:
         args = [python, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}"]
@@ -88,15 +90,27 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> l
     return out
 
 
-def recorder(spacecraft: list[str], bag_dir: str, producers: list[str]) -> Process:
+def recorder(
+    spacecraft: list[str],
+    bag_dir: str,
+    producers: list[str],
+    external: list[str] = (),
+    quiet_s: float = 0.0,
+) -> Process:
+    """The recorder of every topic; ``external`` nodes are recorded until they say they are done (their
+    progress, if they publish it) or have been quiet for ``quiet_s`` wall seconds after the rest."""
     topics = recorded_topics(spacecraft)
+    params = {"bag": bag_dir, "nodes": producers, "topics": topics}
+    if external:
+        params |= {"external": list(external), "quiet_s": float(quiet_s)}
     return Process(
         "nodes.recorder",
         RECORDER,
         "/navloop",
-        {"bag": bag_dir, "nodes": producers, "topics": topics},
+        params,
         subscribes=[t.partition("=")[0] for t in topics],
         watches=producers,
+        open_end=bool(external),
     )
 
 
@@ -116,6 +130,9 @@ def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = 
     return processes
 
 
+WINDOW_S = 1800.0  # how far (model seconds) the clock driver and a replay run ahead of the slowest node
+
+
 def build_graph(
     spacecraft: list[str],
     scenario_path: str,
@@ -123,23 +140,29 @@ def build_graph(
     bag_dir: str,
     rate: float = 0.0,
     external: tuple[str, ...] = (),
+    quiet_s: float = 30.0,
 ) -> list[Process]:
     """A live run: recorder first, the nodes of every spacecraft, the clock driver last.
 
-    ``external`` roles are left out: the user runs them (their own flight software on the same
-    topics). Nobody waits for them, and their outputs are recorded as they arrive."""
-    nodes = [p for p in spacecraft_nodes(spacecraft) if p.name.rsplit("/", 1)[1] not in external]
-    names = [p.name for p in nodes]
+    ``external`` roles are not started: the user runs them (their own flight software on the same
+    topics). Simulated time starts once they have subscribed to their inputs; no node waits for them
+    after that; the recorder keeps their outputs until they are done (see :func:`recorder`)."""
+    everyone = spacecraft_nodes(spacecraft)
+    for p in everyone:
+        p.external = p.name.rsplit("/", 1)[1] in external
+    names = [p.name for p in everyone if not p.external]
+    outside = [p.name for p in everyone if p.external]
     watched = [*names, RECORDER]
     driver = Process(
         "nodes.simclock",
         SIM_CLOCK,
         "/navloop",
-        {"nodes": watched, "rate": float(rate)},
+        {"nodes": watched, "rate": float(rate), "window_s": WINDOW_S},
         publishes=[CLOCK.name],
         watches=watched,
     )
-    return wire([recorder(spacecraft, bag_dir, [*names, SIM_CLOCK]), *nodes, driver], scenario_path, seed)
+    rec = recorder(spacecraft, bag_dir, [*names, SIM_CLOCK], outside, quiet_s)
+    return wire([rec, *everyone, driver], scenario_path, seed)
 
 
 def recorded_topics(spacecraft: list[str]) -> list[str]:

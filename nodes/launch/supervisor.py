@@ -1,4 +1,12 @@
-"""Start the node processes of a run, show progress, stop them cleanly, and report what happened."""
+"""Start the node processes of a run, show progress, watch for stalls, stop them cleanly, report.
+
+Every child dies with the launcher (``nodes.launch.children``) and holds the run's domain lock, so a
+domain is free again only when the last process of its run is gone. A stall watchdog
+(``nodes.launch.watchdog``) names the node that could advance and has not for ``stall_s``: a stopped
+process (SIGSTOP, a debugger) is reported and waited for, a running one stops the run. After the run,
+the Fast DDS shared-memory files its nodes left behind (a node killed with SIGKILL cannot remove its
+own) are removed.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +18,10 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from nodes.launch import shm
+from nodes.launch.children import spawn
 from nodes.launch.graph import SIM_CLOCK, Process
+from nodes.launch.watchdog import STALL_S, Watchdog
 from nodes.rosenv import child_env
 
 STATUS_PERIOD_S = 2.0
@@ -33,27 +44,31 @@ class Outcome:
     peak_rss_mb: dict[str, float] = field(default_factory=dict)
     interrupted: bool = False
     cpu_s: dict[str, float] = field(default_factory=dict)
+    stalled: list[str] = field(default_factory=list)  # one line per stalled node
 
     @property
     def failed(self) -> list[str]:
         return [n for n, rc in self.exit_codes.items() if rc != 0]
 
 
-def _die_with_parent() -> None:
-    """In the child before exec: SIGTERM when the launcher dies, however it dies (no orphan nodes)."""
-    import ctypes
-
-    pr_set_pdeathsig = 1
-    ctypes.CDLL("libc.so.6", use_errno=True).prctl(pr_set_pdeathsig, signal.SIGTERM)
+def _proc_stat(pid: int) -> list[str]:
+    """/proc/<pid>/stat fields after the command name (field 3, the state, first)."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    except OSError:
+        return []
 
 
 def _cpu_s(pid: int) -> float:
     """User + system CPU seconds of a live process (/proc/<pid>/stat fields 14 and 15)."""
-    try:
-        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    except OSError:
-        return 0.0
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    fields = _proc_stat(pid)
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK") if fields else 0.0
+
+
+def _stopped(pid: int) -> bool:
+    """Stopped by a signal (T) or by a debugger (t)."""
+    fields = _proc_stat(pid)
+    return bool(fields) and fields[0] in ("T", "t")
 
 
 def _rss_kb(pid: int) -> int:
@@ -64,6 +79,10 @@ def _rss_kb(pid: int) -> int:
     except OSError:
         pass
     return 0
+
+
+def log_name(node: str) -> str:
+    return node.strip("/").replace("/", "_") + ".log"
 
 
 class Supervisor:
@@ -77,46 +96,68 @@ class Supervisor:
         duration_s: float,
         quiet: bool = False,
         domain: int | None = None,
+        stall_s: float = STALL_S,
+        lock_fd: int | None = None,
     ) -> None:
-        self.specs = processes
+        self.specs = [p for p in processes if not p.external]
+        self.external = [p for p in processes if p.external]
         self.codec = codec  # msgs_py.convert.Codec of the scenario epoch: stamps -> model time
         self.log_dir = log_dir
         self.duration = duration_s
         self.quiet = quiet
         self.running: list[Running] = []
         self.env = child_env({"ROS_DOMAIN_ID": str(domain)} if domain is not None else None)
+        self.pass_fds = (lock_fd,) if lock_fd is not None else ()
         self.watermarks: dict[str, float] = {}
+        self.stall_s = stall_s
+        self.watchdog = Watchdog(stall_s)
+        self.speaker: dict[str, str] = {}  # node name -> the process that publishes its progress
+        self.segments: set[str] = set()  # Fast DDS shared-memory files the children had mapped
+        self._reported_stopped: set[str] = set()
 
     def _start(self) -> None:
-        env = self.env
         self.log_dir.mkdir(parents=True, exist_ok=True)
         for spec in self.specs:
-            log = self.log_dir / (spec.name.strip("/").replace("/", "_") + ".log")
+            log = self.log_dir / log_name(spec.name)
             with open(log, "wb") as out:
-                popen = subprocess.Popen(
+                popen = spawn(
                     spec.argv(sys.executable),
-                    env=env,
+                    env=self.env,
                     stdout=out,
                     stderr=subprocess.STDOUT,
                     start_new_session=True,
+                    pass_fds=self.pass_fds,
                 )
             self.running.append(Running(spec, popen, log))
 
+    def _watch(self, now: float) -> None:
+        """What the watchdog follows: each process, and the nodes a replay speaks for, with the nodes
+        each one waits for. The recorder's end is open while an external node still publishes."""
+        for spec in self.specs:
+            lead = float(spec.params.get("window_s", 0.0))
+            rate = float(spec.params.get("rate", 0.0))
+            pace = float(spec.params.get("clock_step_s", 30.0)) / rate if rate > 0 else 0.0
+            for name in [spec.name, *spec.speaks_for]:
+                self.speaker[name] = spec.name
+                self.watchdog.watch(name, spec.watches, now, lead, pace, open_end=spec.open_end)
+
     def _listen(self):
-        """An rclpy node of the launcher's own that follows /navloop/progress for the status line."""
+        """An rclpy node of the launcher's own that follows every node's progress."""
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from nodes.launch.graph import progress_topic
+        from nodes.sim.node import progress_topic
         from nodes.sim.qos import reliable_keep_all
 
-        os.environ["ROS_DOMAIN_ID"] = self.env["ROS_DOMAIN_ID"]  # this process listens on the run's domain
+        os.environ.update({k: self.env[k] for k in ("ROS_DOMAIN_ID",) if k in self.env})
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
         node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 
         def on_progress(msg) -> None:
-            self.watermarks[msg.status[0].name] = self.codec.time_of(msg.header.stamp)
+            rec = self.codec.from_progress(msg)
+            self.watermarks[rec.node] = rec.t
+            self.watchdog.on_progress(rec.node, rec.t, rec.done, time.monotonic())
 
         for spec in self.specs:
             for name in [spec.name, *spec.speaks_for]:
@@ -125,6 +166,7 @@ class Supervisor:
 
     def run(self) -> Outcome:
         interrupted = False
+        stalled: list[str] = []
 
         def stop(signum, frame):
             raise KeyboardInterrupt
@@ -133,19 +175,23 @@ class Supervisor:
         rclpy, node = self._listen()
         t0 = time.monotonic()
         self._start()
+        self._watch(t0)
         last_status = 0.0
         try:
             while any(r.popen.poll() is None for r in self.running):
                 rclpy.spin_once(node, timeout_sec=0.2)
-                for r in self.running:
-                    if r.popen.poll() is None:
-                        r.peak_rss_kb = max(r.peak_rss_kb, _rss_kb(r.popen.pid))
-                        r.cpu_s = max(r.cpu_s, _cpu_s(r.popen.pid))
+                now = time.monotonic()
                 if any(r.popen.poll() not in (None, 0) for r in self.running):
                     break  # a node failed: stop the run
-                if time.monotonic() - last_status > STATUS_PERIOD_S:
-                    last_status = time.monotonic()
-                    self._status(last_status - t0)
+                if now - last_status > STATUS_PERIOD_S:
+                    last_status = now
+                    self._sample()
+                    self._status(now - t0)
+                    stalled = self._stalls(now)
+                    if stalled:
+                        for line in stalled:
+                            print(f"navloop: STALLED: {line}; stopping the run", flush=True)
+                        break
         except KeyboardInterrupt:
             interrupted = True
         finally:
@@ -154,17 +200,72 @@ class Supervisor:
             node.destroy_node()
             if rclpy.ok():
                 rclpy.shutdown()
+            shm.remove(sorted(self.segments))
         wall = time.monotonic() - t0
         codes = {r.spec.name: r.popen.returncode for r in self.running}
         rss = {r.spec.name: r.peak_rss_kb / 1024 for r in self.running}
         cpu = {r.spec.name: round(r.cpu_s, 2) for r in self.running}
-        return Outcome(codes, wall, max(0.0, self.watermarks.get(SIM_CLOCK, 0.0)), rss, interrupted, cpu)
+        sim = max(0.0, self.watermarks.get(SIM_CLOCK, 0.0))
+        return Outcome(codes, wall, sim, rss, interrupted, cpu, stalled)
+
+    def _sample(self) -> None:
+        for r in self.running:
+            if r.popen.poll() is None:
+                r.peak_rss_kb = max(r.peak_rss_kb, _rss_kb(r.popen.pid))
+                r.cpu_s = max(r.cpu_s, _cpu_s(r.popen.pid))
+                self.segments |= shm.mapped_segments(r.popen.pid)
+
+    def _pid(self, node: str) -> int | None:
+        process = self.speaker.get(node, node)
+        return next((r.popen.pid for r in self.running if r.spec.name == process), None)
+
+    def _stalls(self, now: float) -> list[str]:
+        """Stalled nodes as one line each; a stopped process is only reported (the run waits for it)."""
+        out = []
+        stopped_now = set()
+        late = [] if self.external else self.watchdog.start_stalled(now)  # an external node may take its time
+        running_late = [n for n in late if not _stopped(self._pid(n) or 0)]
+        if running_late:
+            out.append(f"{', '.join(running_late)}: not ready after {self.stall_s:.0f} s of start-up")
+        for s in self.watchdog.stalls(now):
+            pid = self._pid(s.node)
+            who = (
+                s.node if self.speaker.get(s.node, s.node) == s.node else f"{self.speaker[s.node]} ({s.node})"
+            )
+            where = (
+                f"at {s.watermark / 3600:.2f} h with its inputs ready through "
+                f"{'the end' if s.inputs_through == float('inf') else f'{s.inputs_through / 3600:.2f} h'}"
+            )
+            if pid is not None and _stopped(pid):
+                stopped_now.add(s.node)
+                if s.node not in self._reported_stopped:
+                    print(
+                        f"navloop: {who} (pid {pid}) is stopped (SIGSTOP or a debugger) {where}; "
+                        "the run waits for it",
+                        flush=True,
+                    )
+                continue
+            out.append(f"{who} made no progress for {s.quiet_s:.0f} s {where}")
+        self._reported_stopped = stopped_now
+        return out
 
     def _status(self, wall: float) -> None:
-        sim = self.watermarks.get(SIM_CLOCK, -1.0)
-        if self.quiet or sim < 0:
+        if self.quiet:
             return
-        lags = {n: self.watermarks[SIM_CLOCK] - w for n, w in self.watermarks.items() if n != SIM_CLOCK}
+        if not self.watchdog.started():
+            waiting = self.watchdog.waiting_to_start()
+            ext = ", ".join(p.name for p in self.external)
+            extra = f"; simulated time starts when the external {ext} has subscribed" if ext else ""
+            print(
+                f"starting: {len(self.watchdog.nodes) - len(waiting)} of {len(self.watchdog.nodes)} nodes ready"
+                f" ({wall:.0f} s; waiting for {', '.join(waiting)}){extra}",
+                flush=True,
+            )
+            return
+        sim = self.watermarks.get(SIM_CLOCK, -1.0)
+        if sim < 0:
+            return
+        lags = {n: sim - w for n, w in self.watermarks.items() if n != SIM_CLOCK}
         worst = max(lags, key=lags.get) if lags else "-"
         print(
             f"sim {sim / 3600:7.2f} h of {self.duration / 3600:.2f} h | x{sim / max(wall, 1e-9):8.0f} real time"
@@ -175,6 +276,7 @@ class Supervisor:
     def _stop_all(self) -> None:
         for r in self.running:
             if r.popen.poll() is None:
+                os.killpg(r.popen.pid, signal.SIGCONT)  # a stopped node could not act on SIGINT
                 os.killpg(r.popen.pid, signal.SIGINT)
         deadline = time.monotonic() + 15.0
         for r in self.running:

@@ -10,6 +10,7 @@ to expect; the clock driver starts when every node has announced itself.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -187,8 +188,9 @@ class SimNode:
         self.watermarks.on_progress(self._checked(self.codec.from_progress(msg)))
 
     def _checked(self, rec: Progress) -> Progress:
-        """Another run's record on our topics means two runs share a ROS domain: stop, say so."""
-        if rec.run != self.param["run_id"]:
+        """Another run's record on our topics means two runs share a ROS domain: stop, say so. A node
+        started by hand (no ``run_id``) belongs to whatever run it joins."""
+        if self.param["run_id"] and rec.run != self.param["run_id"]:
             raise ForeignRunError(
                 f"{self.name}: progress of {rec.node} from run {rec.run!r}, not this run {self.param['run_id']!r}: "
                 f"another navloop run uses ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}; give each its own"
@@ -257,8 +259,18 @@ class SimNode:
             self._flush_progress()
         from rclpy.duration import Duration
 
-        for pub in [*self.publishers.values(), self.progress_pub]:
-            pub.wait_for_all_acked(Duration(seconds=10))  # let the recorder have everything before we exit
+        # let the recorder have everything before we exit; note what some subscriber still lacks
+        self.unacked = [
+            pub.topic_name
+            for pub in [*self.publishers.values(), self.progress_pub]
+            if not pub.wait_for_all_acked(Duration(seconds=10))
+        ]
+
+
+def _say(text: str) -> None:
+    """To stderr (the node's log), if it can be written at all (not on a full disk)."""
+    with contextlib.suppress(OSError):
+        print(text, file=sys.stderr, flush=True)
 
 
 def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
@@ -276,13 +288,13 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     except SystemExit as exc:
-        print(exc, file=sys.stderr)
+        _say(str(exc))
         return 2
     except Exception as exc:
         if isinstance(exc, UserError):
-            print(f"{cls.role}: {exc}", file=sys.stderr)
+            _say(f"{cls.role}: {exc}")
             return 2
-        traceback.print_exc()
+        _say(traceback.format_exc().rstrip())
         return 1
     finally:
         if node is not None:
