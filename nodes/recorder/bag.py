@@ -4,11 +4,14 @@ The MCAP file follows rosbag2's ``mcap`` storage plugin: profile ``ros2``, ``ros
 full concatenated definitions, ``cdr`` messages, channel metadata ``offered_qos_profiles`` and
 ``topic_type_hash``, a ``rosbag2`` metadata record, statistics and summary, zstd-compressed chunks.
 Chunks reach the disk as they fill, so after a crash everything up to the last complete chunk can be
-read back by :func:`recover`. ``metadata.yaml`` is written on :meth:`BagWriter.close`.
+read back (``nodes.recorder.recover``). ``metadata.yaml`` is written on :meth:`BagWriter.close`.
+While it records, the writer keeps RESERVE_BYTES of the disk in a file of its own (``RESERVE``): when
+the disk fills up, freeing it leaves room to close the bag in place.
 """
 
 from __future__ import annotations
 
+import contextlib
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -19,6 +22,19 @@ from mcap.writer import CompressionType, Writer
 from nodes.recorder.msgdefs import message_definition, type_hash
 
 FOREVER = {"sec": 9223372036, "nsec": 854775807}  # rmw's "infinite" duration
+RESERVE = ".navloop-reserve"  # disk space held while recording, released to close the bag on a full disk
+RESERVE_BYTES = 256 << 10  # a summary and metadata.yaml take a few tens of kB
+
+
+def hold_reserve(path: Path, size: int = RESERVE_BYTES) -> None:
+    """A file of ``size`` allocated bytes (zeros written where fallocate is not supported)."""
+    with open(path, "wb") as f:
+        try:
+            os.posix_fallocate(f.fileno(), 0, size)
+        except OSError as exc:
+            if exc.errno == 28:  # ENOSPC: no room for it, so none for a bag either
+                raise
+            f.write(bytes(size))
 
 
 @dataclass(frozen=True)
@@ -72,6 +88,8 @@ class BagWriter:
         self.mcap_path = self.bag_dir / f"{self.name or self.bag_dir.name}_0.mcap"
         if self.mcap_path.exists() or (self.bag_dir / "metadata.yaml").exists():
             raise FileExistsError(f"{self.bag_dir}: holds a bag already; choose another output directory")
+        self.reserve = self.bag_dir / RESERVE
+        hold_reserve(self.reserve)
         self._file = open(self.mcap_path, "wb")  # noqa: SIM115  (closed in close())
         self._writer = Writer(self._file, chunk_size=self.chunk_size, compression=CompressionType.ZSTD)
         self._writer.start(profile="ros2", library="navloop recorder (mcap-python)")
@@ -107,6 +125,12 @@ class BagWriter:
     def counts(self) -> dict[str, int]:
         return {name: t.count for name, t in self.topics.items()}
 
+    def abandon(self) -> None:
+        """Stop without finishing the file (it could not be written): it stays as ``recover`` needs it."""
+        with contextlib.suppress(OSError):  # the buffered tail could not be written either: recover cuts it
+            self._file.close()
+        self.reserve.unlink(missing_ok=True)
+
     def close(self) -> None:
         info = bag_information(
             self.mcap_path.name, list(self.topics.values()), self.start_ns or 0, self.end_ns, self.custom_data
@@ -117,6 +141,7 @@ class BagWriter:
         os.fsync(self._file.fileno())
         self._file.close()
         write_metadata_yaml(self.bag_dir, info)
+        self.reserve.unlink(missing_ok=True)
 
 
 def bag_information(
@@ -164,59 +189,3 @@ def write_metadata_yaml(bag_dir: Path, info: dict) -> None:
     tmp = bag_dir / "metadata.yaml.tmp"
     tmp.write_text(yaml.safe_dump({"rosbag2_bagfile_information": info}, sort_keys=False))
     tmp.replace(bag_dir / "metadata.yaml")
-
-
-def recover(bag_dir: Path) -> dict[str, int]:
-    """Rebuild a valid bag from an MCAP file whose writer died (e.g. ``kill -9``).
-
-    Every message of every complete chunk is kept; the damaged file is kept beside the new one as
-    ``<name>_0.mcap.damaged``. Returns the recovered message count per topic."""
-    from mcap.exceptions import McapError
-    from mcap.records import Channel, Message, Metadata, Schema
-    from mcap.stream_reader import StreamReader
-
-    bag_dir = Path(bag_dir)
-    candidates = sorted(bag_dir.glob("*_0.mcap"))
-    if not candidates:
-        raise FileNotFoundError(f"{bag_dir}: no *_0.mcap file to recover")
-    damaged = candidates[0].with_name(candidates[0].name + ".damaged")
-    candidates[0].replace(damaged)
-    schemas: dict[int, Schema] = {}
-    channels: dict[int, Channel] = {}
-    messages: list[Message] = []
-    custom: dict[str, str] = {}
-    with open(damaged, "rb") as f:
-        try:
-            for record in StreamReader(f, skip_magic=False, emit_chunks=False).records:
-                if isinstance(record, Schema):
-                    schemas[record.id] = record
-                elif isinstance(record, Channel):
-                    channels[record.id] = record
-                elif isinstance(record, Message):
-                    messages.append(record)
-                elif isinstance(record, Metadata) and record.name == "navloop":
-                    custom = dict(record.metadata)
-        except (McapError, EOFError, ValueError, OSError):
-            pass  # the damaged tail: everything before it is kept
-    tmp_dir = bag_dir.with_name(bag_dir.name + ".recovering")
-    writer = BagWriter(tmp_dir, custom, name=bag_dir.name)
-    for ch in channels.values():
-        qos = yaml.safe_load(ch.metadata.get("offered_qos_profiles", "[]")) or [{}]
-        q = qos[0]
-        writer.add_topic(
-            ch.topic,
-            schemas[ch.schema_id].name,
-            Qos(
-                q.get("reliability", "reliable"),
-                q.get("durability", "volatile"),
-                q.get("history", "keep_all"),
-                q.get("depth", 0),
-            ),
-        )
-    for m in messages:
-        writer.write(channels[m.channel_id].topic, m.log_time, m.data)
-    writer.close()
-    for path in tmp_dir.iterdir():
-        path.replace(bag_dir / path.name)
-    tmp_dir.rmdir()
-    return writer.counts()

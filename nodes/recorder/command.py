@@ -1,4 +1,4 @@
-"""``navloop recover BAG``: rebuild a valid bag after the recorder was killed (e.g. ``kill -9``)."""
+"""``navloop recover BAG``: make a bag whose recorder did not close it valid again, in place."""
 
 from __future__ import annotations
 
@@ -12,16 +12,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from nodes.cli import UserError
-    from nodes.recorder.bag import recover
+    from nodes.recorder.recover import recover
 
-    if (args.bag / "metadata.yaml").exists():
-        raise UserError(f"{args.bag}: has a metadata.yaml: the bag was closed properly, nothing to recover")
-    try:
-        counts = recover(args.bag)
-    except FileNotFoundError as exc:
-        raise UserError(str(exc)) from None
-    total = sum(counts.values())
-    print(f"navloop recover: {args.bag}: {total} messages on {len(counts)} topics recovered")
-    for topic, n in sorted(counts.items()):
+    if not args.bag.is_dir():
+        raise UserError(f"{args.bag}: not a directory")
+    result = recover(args.bag)
+    total = sum(result.counts.values())
+    if not result.repaired:
+        print(f"navloop recover: {args.bag}: the MCAP file is complete ({total} messages): nothing to repair")
+        return 0
+    print(
+        f"navloop recover: {args.bag}: {total} messages on {len(result.counts)} topics recovered"
+        f" (an incomplete tail of {result.cut_bytes} bytes cut off)"
+    )
+    for topic, n in sorted(result.counts.items()):
         print(f"  {topic}: {n}")
     return 0

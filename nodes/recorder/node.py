@@ -5,18 +5,38 @@ does not depend on wall-clock timing. The node trusts each producer's progress o
 many messages as the producer says it published; its own watermark (for the clock driver's window) is
 the smallest trusted one. When every producer is done it closes the bag and writes ``counts.json``
 (published and recorded message counts per topic); on SIGINT/SIGTERM it closes the bag validly too.
+
+External nodes (``--external``: the user's own, not started by the launcher) are recorded until they
+are done: if one publishes progress records (``<node>/progress``, as a ``SimNode`` does), its done
+record ends it and its counts are checked like any producer's; otherwise, once every navloop producer
+is done, recording ends when none of its topics has brought a message for ``quiet_s`` wall seconds.
+
+If the bag cannot be written (a full disk), the recorder releases the disk space it held in reserve,
+closes the bag in place with every complete chunk (``nodes.recorder.recover``) and stops with one line
+saying so: the launcher then stops the run.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import struct
+import time
 from pathlib import Path
 from typing import Any
 
+from msgs_py.contract import PROGRESS
+from nodes.errors import UserError
+from nodes.launch.graph import PUBLISHES
 from nodes.recorder.bag import BagWriter
-from nodes.sim.node import SimNode, run_node
+from nodes.recorder.recover import recover
+from nodes.sim.flow import ProducerView
+from nodes.sim.node import SimNode, progress_topic, run_node
 from nodes.sim.qos import RECORDED_QOS, reliable_keep_all
+
+
+class BagWriteError(UserError):
+    """The bag could not be written (disk full, I/O error)."""
 
 
 def cdr_stamp_ns(data: bytes) -> int:
@@ -30,7 +50,7 @@ class RecorderNode(SimNode):
     role = "recorder"
 
     def extra_parameters(self) -> dict[str, Any]:
-        return {"bag": "", "topics": [""], "nodes": [""]}
+        return {"bag": "", "topics": [""], "nodes": [""], "external": [""], "quiet_s": 30.0}
 
     def setup(self) -> None:
         if not self.param["bag"]:
@@ -38,36 +58,105 @@ class RecorderNode(SimNode):
         custom = {
             "navloop.epoch": self.scenario.epoch.to_iso("GPS"),
             "navloop.scenario": self.scenario.to_yaml(),
+            "navloop.seed": str(self.seed),
         }
-        self.bag = BagWriter(Path(self.param["bag"]), custom)
+        try:
+            self.bag = BagWriter(Path(self.param["bag"]), custom)
+        except OSError as exc:
+            raise BagWriteError(f"{self.param['bag']}: cannot create the bag: {exc.strerror}") from None
+        self.write_error: OSError | None = None
+        self.external = {n: self._topics_of(n) for n in self.param["external"] if n}
+        self.external_ended: dict[str, str] = {}  # node -> how its recording ended
+        self.last_external_wall = time.monotonic()
         qos = reliable_keep_all()
         for item in [i for i in self.param["topics"] if i]:
             name, _, type_name = item.partition("=")
             self.bag.add_topic(name, type_name, RECORDED_QOS)
             # raw: the serialized bytes are written as they are; no publisher is required to exist
             self.node.create_subscription(self._type(type_name), name, self._writer_for(name), qos, raw=True)
+        for name in self.external:
+            self.node.create_subscription(
+                self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
+            )
         self.final_published: dict[str, int] = {}
 
+    @staticmethod
+    def _topics_of(node: str) -> set[str]:
+        namespace, _, role = node.rpartition("/")
+        return {f"{namespace}/{t}" for t in PUBLISHES.get(role, ())}
+
     def producers(self) -> dict[str, None]:
-        """Every producer, counting all the topics its records list."""
+        """Every navloop producer, counting all the topics its records list."""
         return {n: None for n in self.param["nodes"] if n}
 
     def _writer_for(self, topic: str):
+        external = any(topic in topics for topics in self.external.values())
+
         def write(data: bytes) -> None:
-            self.bag.write(topic, cdr_stamp_ns(data), data)
+            if self.write_error is not None:
+                return
+            try:
+                self.bag.write(topic, cdr_stamp_ns(data), data)
+            except OSError as exc:  # raised from the spin loop (_pump), not from inside the executor
+                self.write_error = exc
             self.watermarks.on_message(topic)
+            if external:
+                self.last_external_wall = time.monotonic()
 
         return write
 
+    def _closed_after(self, exc: OSError) -> str:
+        """Close the bag in place after a write error (counts.json: what it holds); the line to say."""
+        bag, self.bag = self.bag, None
+        bag.abandon()
+        try:
+            kept = recover(bag.bag_dir).counts
+        except UserError as again:
+            return f"{bag.bag_dir}: cannot write: {exc.strerror}; the run stops. {again}"
+        counts = {t: {"published": None, "recorded": n} for t, n in sorted(kept.items())}
+        with contextlib.suppress(OSError):
+            (bag.bag_dir / "counts.json").write_text(json.dumps(counts, indent=1))
+        return (
+            f"{bag.bag_dir}: cannot write: {exc.strerror}; the run stops. The bag was closed with the "
+            f"{sum(kept.values())} messages of its complete chunks"
+        )
+
     def _on_progress(self, msg: Any) -> None:
-        rec = self._checked(self.codec.from_progress(msg))
+        rec = self.codec.from_progress(msg)
+        if rec.node not in self.external:  # an external node started by hand knows no run id
+            self._checked(rec)
+        else:
+            self.last_external_wall = time.monotonic()
+            if rec.node not in self.watermarks.views:  # it follows the protocol: count it as a producer
+                self.watermarks.views[rec.node] = ProducerView(None)
         if rec.done:
             for topic, n in rec.published.items():
                 self.final_published[topic] = self.final_published.get(topic, 0) + n
+            if rec.node in self.external:
+                self.external_ended[rec.node] = "its done record"
         self.watermarks.on_progress(rec)
 
     def process(self, events: list[tuple[float, str, Any]], through: float) -> None:
         self.set_watermark(through)
+
+    def _pump(self) -> None:
+        """As every node, plus the end of external nodes that publish no progress: a quiet period."""
+        if self.write_error is not None and self.bag is not None:
+            raise BagWriteError(self._closed_after(self.write_error))
+        through = self.watermarks.advance()
+        if through > self.watermark:
+            self.process([], through)
+        if self.done or not self.watermarks.all_done():
+            return
+        silent = [n for n in self.external if n not in self.external_ended and n not in self.watermarks.views]
+        quiet = time.monotonic() - self.last_external_wall
+        if silent and quiet < float(self.param["quiet_s"]):
+            return
+        for name in silent:
+            self.external_ended[name] = f"no message for {quiet:.0f} s after the run"
+        self.finish()
+        self.done = True
+        self._send_progress(done=True)
 
     def finish(self) -> None:
         self.close()
@@ -75,14 +164,23 @@ class RecorderNode(SimNode):
     def close(self) -> None:
         if getattr(self, "bag", None) is None:
             return
-        recorded = self.bag.counts()
-        self.bag.close()
+        if self.write_error is not None:  # an interrupt before the spin loop saw it
+            self._closed_after(self.write_error)
+            return
+        bag, self.bag = self.bag, None
+        recorded = bag.counts()
+        bag.close()
         counts = {
             topic: {"published": self.final_published.get(topic), "recorded": n}
             for topic, n in sorted(recorded.items())
         }
-        (self.bag.bag_dir / "counts.json").write_text(json.dumps(counts, indent=1))
-        self.bag = None
+        for node, topics in self.external.items():
+            for topic in topics & counts.keys():
+                counts[topic]["external"] = {
+                    "node": node,
+                    "ended_by": self.external_ended.get(node, "interrupt"),
+                }
+        (bag.bag_dir / "counts.json").write_text(json.dumps(counts, indent=1))
 
 
 def main() -> int:
