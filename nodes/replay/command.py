@@ -1,4 +1,8 @@
-"""``navloop replay BAG``: republish a bag; ``--rerun geons``: a fresh estimator on its recorded inputs."""
+"""``navloop replay BAG``: republish a bag; ``--rerun geons``: a fresh estimator on its recorded inputs.
+
+A bag is an input: nothing is written into it (the scenario it carries goes to a temporary file, or
+into the rerun's own run directory).
+"""
 
 from __future__ import annotations
 
@@ -8,6 +12,7 @@ import json
 from pathlib import Path
 
 from msgs_py.contract import GEONS_ODOM, GEONS_RESIDUALS, GEONS_STATE
+from nodes.launch.command import add_run_options
 
 RERUNNABLE = ("geons",)
 
@@ -24,7 +29,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, help="with --rerun: run directory (default bags/<bag>-rerun-<UTC time>)"
     )
-    parser.add_argument("--quiet", action="store_true")
+    parser.add_argument(
+        "--wait-s",
+        type=float,
+        default=60.0,
+        metavar="S",
+        help="without --rerun: wait up to S seconds for a subscriber on each topic of --topics (on any "
+        "topic without --topics) before publishing (default 60; 0: publish at once)",
+    )
+    add_run_options(parser)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -37,21 +50,50 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _replay(args: argparse.Namespace) -> int:
-    import subprocess
     import sys
+    import tempfile
 
+    from nodes.cli import UserError
+    from nodes.launch.children import spawn
+    from nodes.launch.command import apply_network
     from nodes.launch.graph import Process
-    from nodes.rosenv import child_env
+    from nodes.replay.bagread import topic_types
+    from nodes.rosenv import child_env, domain_id
     from nodes.scenario import load_scenario
 
-    scenario_file = _scenario_file(args.bag, Path(args.bag) / ".replay-scenario.yaml")
-    load_scenario(scenario_file)
-    params = {"scenario": str(scenario_file), "bag": str(Path(args.bag).resolve()), "rate": float(args.rate)}
-    if args.topics:
-        params["topics"] = list(args.topics)
-    proc = Process("nodes.replay", "/navloop/replay", "/navloop", params)
-    print(f"navloop replay: {args.bag} ({'all topics' if not args.topics else ', '.join(args.topics)})")
-    return subprocess.call(proc.argv(sys.executable), env=child_env())
+    if args.wait_s < 0:
+        raise UserError(f"--wait-s {args.wait_s}: must be >= 0")
+    unknown = sorted(set(args.topics or ()) - set(topic_types(args.bag)))
+    if unknown:
+        raise UserError(f"--topics: {', '.join(unknown)} not in {args.bag}")
+    mode = apply_network(args)
+    env = child_env({"ROS_DOMAIN_ID": str(args.domain)} if args.domain is not None else None)
+    try:
+        domain = domain_id(env)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+    with tempfile.TemporaryDirectory(prefix="navloop-replay-") as tmp:
+        scenario_file = _scenario_file(args.bag, Path(tmp) / "scenario.yaml")
+        load_scenario(scenario_file)
+        params = {
+            "scenario": str(scenario_file),
+            "bag": str(Path(args.bag).resolve()),
+            "rate": float(args.rate),
+            "wait_s": float(args.wait_s),
+        }
+        if args.topics:
+            params["topics"] = list(args.topics)
+        if args.wait_s > 0:
+            params["wait_for"] = list(args.topics) if args.topics else ["*"]
+        proc = Process("nodes.replay", "/navloop/replay", "/navloop", params)
+        what = "all topics" if not args.topics else ", ".join(args.topics)
+        wait = f"; waiting up to {args.wait_s:.0f} s for subscribers" if args.wait_s > 0 else ""
+        print(f"navloop replay: {args.bag} ({what}) on ROS domain {domain}, network {mode}{wait}", flush=True)
+        child = spawn(proc.argv(sys.executable), env=env)
+        try:
+            return child.wait()
+        except KeyboardInterrupt:  # the child got the terminal's SIGINT too
+            return child.wait() or 130
 
 
 def _scenario_file(bag: Path, path: Path) -> Path:
@@ -66,16 +108,26 @@ def _scenario_file(bag: Path, path: Path) -> Path:
 
 
 def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
+    from nodes.cli import UserError
     from nodes.launch.command import report_run, supervise
-    from nodes.launch.graph import RECORDER, Process, producer_of, recorder, spacecraft_nodes, wire
+    from nodes.launch.graph import RECORDER, WINDOW_S, Process, producer_of, recorder, spacecraft_nodes, wire
     from nodes.replay.bagread import topic_types
     from nodes.scenario import load_scenario
 
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or Path("bags") / f"{Path(args.bag).name}-rerun-{stamp}"
-    out.mkdir(parents=True, exist_ok=False)
+    if out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise UserError(f"--out {out}: exists and is not an empty directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"--out {out}: cannot create it: {exc.strerror}") from None
     scenario_file = _scenario_file(args.bag, out / "scenario.yaml")
     scenario = load_scenario(scenario_file)
+    if "navloop.seed" not in meta:
+        print(
+            f"navloop replay: {args.bag} does not record its seed (an older bag): using the scenario's, {scenario.seed}"
+        )
     seed = int(meta.get("navloop.seed", scenario.seed))
     rerun = spacecraft_nodes(scenario.names, (args.rerun,))
     replaced = {GEONS_STATE.name, GEONS_ODOM.name, GEONS_RESIDUALS.name}
@@ -89,7 +141,12 @@ def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
         "nodes.replay",
         "/navloop/replay",
         "/navloop",
-        {"bag": str(Path(args.bag).resolve()), "topics": inputs, "nodes": [*names, RECORDER]},
+        {
+            "bag": str(Path(args.bag).resolve()),
+            "topics": inputs,
+            "nodes": [*names, RECORDER],
+            "window_s": WINDOW_S,
+        },
         publishes=inputs,
         watches=[*names, RECORDER],
         speaks_for=sorted({producer_of(t) for t in inputs}),
@@ -100,8 +157,7 @@ def _rerun(args: argparse.Namespace, meta: dict[str, str]) -> int:
         str(scenario_file),
         seed,
     )
-    print(f"navloop replay --rerun {args.rerun}: {args.bag} -> {out}")
-    outcome = supervise(graph, out, scenario, args.quiet)
+    outcome = supervise(graph, out, scenario, args, f"replay --rerun {args.rerun} of {args.bag}, seed {seed}")
     rc = report_run(out, outcome, str(args.bag), seed)
     if rc == 0:
         same, detail = compare_topics(
