@@ -44,6 +44,7 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         raise UserError(str(exc)) from exc
     out = args.out or args.bag / "analysis"
+    _writable(out, given=args.out is not None)
     report = analyze(
         bag,
         out,
@@ -60,6 +61,23 @@ def run(args: argparse.Namespace) -> int:
         f"in {time.perf_counter() - start:.1f} s"
     )
     return 0
+
+
+def _writable(out: Path, given: bool) -> None:
+    """UserError unless the analysis can be written to ``out`` (a read-only bag needs --out)."""
+    import os
+
+    from nodes.cli import UserError
+
+    hint = "" if given else " (inside the bag, the default): give --out DIR"
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UserError(f"{out}: cannot write the analysis there: {exc.strerror}{hint}") from None
+    if not os.access(out, os.W_OK):
+        raise UserError(f"{out}: cannot write the analysis there: not writable{hint}")
 
 
 def main(argv: list[str] | None = None) -> int:

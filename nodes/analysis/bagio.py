@@ -4,6 +4,9 @@ Only the topics the analysis needs are decoded (truth/odom, truth/clock, truth/t
 gnc/accel, geons/state). Times are model seconds since the scenario epoch (GPS scale), vectors EME2000, SI.
 The scenario epoch and the resolved scenario come from ``metadata.yaml``'s ``custom_data``
 (``navloop.epoch``: ISO text on the GPS scale; ``navloop.scenario``: the scenario as YAML text).
+``metadata.yaml`` is checked against the MCAP file's own summary first (message counts per topic, the
+epoch the recorder wrote into the file, the time its messages start): a metadata file that does not
+describe its MCAP file is an error, not a silent misreading.
 """
 
 from __future__ import annotations
@@ -94,6 +97,62 @@ def scenario_of(info: dict[str, Any], path: Path) -> tuple[Epoch, dict[str, Any]
     if not isinstance(scenario, dict):
         raise BagError(f"{path}: custom_data {SCENARIO_KEY} is not a YAML mapping")
     return epoch, scenario
+
+
+def check_against_mcap(info: dict[str, Any], path: Path, epoch: Epoch, scenario: dict[str, Any]) -> None:
+    """BagError when metadata.yaml contradicts the MCAP file it describes."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+
+    files = info.get("relative_file_paths") or []
+    mcap_path = Path(path) / str(files[0]) if files else None
+    if mcap_path is None or not mcap_path.is_file():
+        raise BagError(f"{path}: metadata.yaml relative_file_paths = {files!r}: no such MCAP file")
+    try:
+        with open(mcap_path, "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            recorded = {m.name: m.metadata for m in reader.iter_metadata()}
+    except (McapError, OSError, ValueError, EOFError) as exc:
+        raise BagError(
+            f"{mcap_path}: cannot read the MCAP file ({exc}): try 'navloop recover {path}'"
+        ) from exc
+    if summary is None or summary.statistics is None:
+        raise BagError(
+            f"{mcap_path}: no summary (its recorder did not close it): run 'navloop recover {path}'"
+        )
+    in_file = {
+        ch.topic: summary.statistics.channel_message_counts.get(cid, 0)
+        for cid, ch in summary.channels.items()
+    }
+    claimed = {
+        e["topic_metadata"]["name"]: int(e.get("message_count", 0))
+        for e in info.get("topics_with_message_count") or []
+    }
+    wrong = [
+        f"{t}: {claimed.get(t, 'absent')} vs {n}" for t, n in sorted(in_file.items()) if claimed.get(t) != n
+    ]
+    wrong += [f"{t}: {n} vs absent" for t, n in sorted(claimed.items()) if t not in in_file]
+    if wrong:
+        raise BagError(
+            f"{path}/metadata.yaml: message counts disagree with {mcap_path.name} (metadata.yaml vs MCAP): "
+            f"{'; '.join(wrong[:4])}{' ...' if len(wrong) > 4 else ''}: metadata.yaml does not describe this "
+            f"file; remove it and run 'navloop recover {path}' to rebuild it from the MCAP file"
+        )
+    own = recorded.get("navloop", {}).get(EPOCH_KEY)
+    if own is not None and own != str(info["custom_data"][EPOCH_KEY]):
+        raise BagError(
+            f"{path}/metadata.yaml: custom_data {EPOCH_KEY} = {info['custom_data'][EPOCH_KEY]!r}, but the "
+            f"recorder wrote {own!r} into {mcap_path.name}"
+        )
+    if summary.statistics.message_count:
+        t0 = CdrCodec(epoch).time_from_ns(summary.statistics.message_start_time)
+        duration = float(scenario.get("duration_s") or np.inf)
+        if not -1.0 <= t0 <= duration:
+            raise BagError(
+                f"{path}/metadata.yaml: custom_data {EPOCH_KEY} = {info['custom_data'][EPOCH_KEY]!r}, but the "
+                f"messages start at {(epoch + t0).to_iso('GPS')} (GPS), {t0:.0f} s from it: not this bag's epoch"
+            )
 
 
 def _vectors(pairs: list[tuple[float, np.ndarray]]) -> tuple[np.ndarray, np.ndarray]:
@@ -235,6 +294,7 @@ def read_bag(path: str | Path, spacecraft: list[str] | None = None, jobs: int | 
     path = Path(path)
     info = bag_metadata(path)
     epoch, scenario = scenario_of(info, path)
+    check_against_mcap(info, path, epoch, scenario)
     names = bag_spacecraft(info) if spacecraft is None else list(spacecraft)
     if not names:
         raise BagError(f"{path}: no spacecraft topics (expected e.g. /mms1/truth/odom)")
@@ -251,5 +311,10 @@ def read_bag(path: str | Path, spacecraft: list[str] | None = None, jobs: int | 
         s = series[sc] = _merged(sc, [p[sc] for p in parts])
         if len(s.truth_t) < 2:
             raise BagError(f"{path}: /{sc}/truth/odom has {len(s.truth_t)} message(s); need >= 2 to align")
+        if not len(s.est_t):
+            raise BagError(
+                f"{path}: /{sc}/{contract.GEONS_STATE.name} has no messages: no estimate to compare with the "
+                "truth (an external estimator that published nothing, or a bag of inputs only?)"
+            )
     counts = {f"/{sc}/{topic}": len(getattr(series[sc], f)) for sc in names for topic, f in _WANTED.items()}
     return Bag(path, epoch, scenario, series, counts)
