@@ -1,4 +1,11 @@
-"""Test-session isolation: own ROS domain and loopback-only discovery, even when pytest is run directly."""
+"""Test-session isolation: a ROS domain of the session's own, even when pytest is run directly.
+
+Fast DDS's shared-memory transport meets every process on this machine that uses the same domain,
+across network namespaces, so the session locks a free domain of 1..100 machine-wide (the launcher's
+lock, ``nodes.launch.domain``) unless ``ROS_DOMAIN_ID`` is set. Processes the tests start directly use
+it; every ``navloop run`` locks one of its own (the helpers leave ``ROS_DOMAIN_ID`` out of its
+environment).
+"""
 
 from __future__ import annotations
 
@@ -6,9 +13,12 @@ import os
 
 import pytest
 
-os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-os.environ.setdefault("ROS_DOMAIN_ID", str(1 + os.getpid() % 100))
 os.environ.setdefault("MPLBACKEND", "Agg")
+if not os.environ.get("ROS_DOMAIN_ID", "").strip():
+    from nodes.launch.domain import acquire_domain
+
+    _SESSION_DOMAIN = acquire_domain(domains=range(1, 101))  # held until the session's process ends
+    os.environ["ROS_DOMAIN_ID"] = str(_SESSION_DOMAIN.domain)
 
 
 def _have_rclpy() -> bool:

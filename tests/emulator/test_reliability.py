@@ -1,4 +1,7 @@
-"""The emulator's reliability: deterministic, lossless under load, replayable, and safe to interrupt."""
+"""The emulator's reliability: deterministic, lossless under load, replayable, and safe to interrupt.
+
+Every wait follows the run's progress (its status lines), with a stall limit, never a fixed time.
+"""
 
 from __future__ import annotations
 
@@ -6,16 +9,23 @@ import json
 import multiprocessing
 import os
 import signal
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import pytest
 import yaml
-from emulator_helpers import SCENARIO, messages_by_topic, navloop
+from emulator_helpers import (
+    SCENARIO,
+    contiguous_truth,
+    messages_by_topic,
+    navloop,
+    run_processes,
+    start_long_run,
+    wait_for_sim,
+    wait_until,
+)
 
 from msgs_py.contract import GEONS_STATE, PSEUDORANGES
+from nodes.launch.domain import acquire_domain
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -46,11 +56,28 @@ def test_same_seed_gives_identical_bags(base_run: Path, tmp_path: Path) -> None:
         assert a[topic] == b[topic], topic
 
 
-def test_another_seed_changes_the_measurements(base_run: Path, tmp_path: Path) -> None:
+def test_another_seed_is_recorded_and_reruns_identically(base_run: Path, tmp_path: Path) -> None:
+    """#14 item 5: a --seed run's bag carries its seed, so the estimator rerun on it matches."""
     other = tmp_path / "seed8"
-    assert navloop("run", str(SCENARIO), "--seed", "8", "--out", str(other), "--quiet").returncode == 0
+    res = navloop("run", str(SCENARIO), "--seed", "8", "--out", str(other), "--quiet")
+    assert res.returncode == 0, res.stdout + res.stderr
     topic = f"/mms1/{PSEUDORANGES.name}"
     assert messages_by_topic(other)[topic] != messages_by_topic(base_run)[topic]
+    info = yaml.safe_load((other / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert info["custom_data"]["navloop.seed"] == "8"
+    rerun = tmp_path / "rerun8"
+    res = navloop("replay", str(other), "--rerun", "geons", "--out", str(rerun), "--quiet")
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "identical to the original run: yes" in res.stdout
+
+
+def test_a_seed_out_of_range_is_refused_before_anything_starts(tmp_path: Path) -> None:
+    """#14 item 5: ``--seed -1`` used to run the scenario's seed while run.json said -1."""
+    for seed in ("-1", str(2**63)):
+        res = navloop("run", str(SCENARIO), "--seed", seed, "--out", str(tmp_path / "never"))
+        assert res.returncode == 2
+        assert res.stderr.strip() == f"navloop run: --seed {seed}: must be an integer in 0..{2**63 - 1}"
+        assert not (tmp_path / "never").exists()
 
 
 def _burn(stop) -> None:
@@ -74,82 +101,56 @@ def test_no_loss_and_same_result_with_the_other_core_busy(base_run: Path, tmp_pa
 
 def test_rerun_geons_reproduces_the_estimator_output(base_run: Path, tmp_path: Path) -> None:
     out = tmp_path / "rerun"
+    before = {p.name: p.stat().st_mtime_ns for p in base_run.rglob("*")}
     res = navloop("replay", str(base_run), "--rerun", "geons", "--out", str(out), "--quiet")
     assert res.returncode == 0, res.stdout + res.stderr
     assert "identical to the original run: yes" in res.stdout
     topic = f"/mms1/{GEONS_STATE.name}"
     assert messages_by_topic(out)[topic] == messages_by_topic(base_run)[topic]
-
-
-def _start_long_run(out: Path) -> subprocess.Popen:
-    """The short scenario stretched to a day, so that it is still running when interrupted."""
-    scenario = yaml.safe_load(SCENARIO.read_text()) | {"duration_s": 86400, "name": "day_mms1"}
-    path = out.with_suffix(".yaml")
-    path.write_text(yaml.safe_dump(scenario))
-    return subprocess.Popen(
-        [sys.executable, "-m", "nodes.cli", "run", str(path), "--out", str(out), "--quiet"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-
-
-def _wait_for_messages(out: Path, timeout: float = 60.0) -> None:
-    mcap = out / f"{out.name}_0.mcap"
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if mcap.exists() and mcap.stat().st_size > 100_000:  # some chunks are on disk
-            return
-        time.sleep(0.1)
-    raise AssertionError(f"{mcap}: no data within {timeout} s")
+    assert {p.name: p.stat().st_mtime_ns for p in base_run.rglob("*")} == before  # the bag is an input
 
 
 def test_ctrl_c_leaves_a_valid_bag_and_no_orphans(tmp_path: Path) -> None:
     out = tmp_path / "interrupted"
-    proc = _start_long_run(out)
-    _wait_for_messages(out)
-    proc.send_signal(signal.SIGINT)
-    stdout, _ = proc.communicate(timeout=60)
-    assert proc.returncode == 130, stdout
+    run = start_long_run(out)
+    wait_for_sim(run, 1.0)
+    run.proc.send_signal(signal.SIGINT)
+    res = run.wait()
+    assert res.returncode == 130, res.stdout
     assert (out / "metadata.yaml").exists()
     msgs = messages_by_topic(out)  # a valid bag: rosbags reads it
     assert 0 < len(msgs["/mms1/truth/odom"]) < 8641
-    leftovers = subprocess.run(["pgrep", "-f", f"bag:={out}"], capture_output=True, text=True).stdout.split()
-    assert leftovers == []
+    assert run_processes(out) == []
 
 
 def test_kill_9_of_the_recorder_is_recoverable(tmp_path: Path) -> None:
     out = tmp_path / "killed"
-    proc = _start_long_run(out)
-    _wait_for_messages(out)
-    pid = subprocess.run(
-        ["pgrep", "-f", f"nodes.recorder.*bag:={out}"], capture_output=True, text=True
-    ).stdout.split()
-    assert len(pid) == 1
-    os.kill(int(pid[0]), signal.SIGKILL)
-    proc.communicate(timeout=60)
-    assert proc.returncode != 0  # the run notices its recorder died
+    run = start_long_run(out)
+    wait_for_sim(run, 2.0)
+    recorder = [
+        p for p in run_processes(out, run) if b"nodes.recorder" in Path(f"/proc/{p}/cmdline").read_bytes()
+    ]
+    assert len(recorder) == 1
+    os.kill(recorder[0], signal.SIGKILL)
+    res = run.wait()
+    assert res.returncode == 1 and "FAILED node /navloop/recorder" in res.stdout, res.stdout
     assert not (out / "metadata.yaml").exists()
     res = navloop("recover", str(out))
     assert res.returncode == 0, res.stdout + res.stderr
-    msgs = messages_by_topic(out)
-    assert len(msgs["/mms1/truth/odom"]) > 0
-    # recovered messages are the complete ones of the run, in order, identical to an uninterrupted run's
-    assert (out / f"{out.name}_0.mcap.damaged").exists()
+    assert contiguous_truth(out) > 0  # those of the complete chunks: the run's first ones, in order
 
 
 def test_nodes_die_with_a_killed_launcher(tmp_path: Path) -> None:
+    """#14 item 4: SIGKILL of the launcher used to leave all six nodes running on the run's domain.
+    The run is paced (--rate) so that it cannot end by itself while the test waits."""
     out = tmp_path / "orphans"
-    proc = _start_long_run(out)
-    _wait_for_messages(out)
-    proc.kill()  # SIGKILL: the launcher gets no chance to stop its nodes itself
-    proc.communicate(timeout=30)
-    deadline = time.monotonic() + 20
-    while time.monotonic() < deadline:
-        left = subprocess.run(
-            ["pgrep", "-f", f"scenario:={out}.yaml"], capture_output=True, text=True
-        ).stdout.split()
-        if not left:
-            break
-        time.sleep(0.2)
-    assert left == []
+    run = start_long_run(out, "--rate", "50")
+    wait_for_sim(run, 0.1)
+    domain = int(next(ln for ln in run.stdout if ln.startswith("ROS domain")).split()[2].rstrip(","))
+    assert len(run_processes(out)) == 6
+    run.proc.kill()  # SIGKILL: the launcher gets no chance to stop its nodes itself
+    run.proc.wait()
+    wait_until(lambda: not run_processes(out), lambda: len(run_processes(out)), 60.0, "nodes to exit")
+    acquire_domain(domain=domain).release()  # free again only now that its last process is gone
+    assert (out / "metadata.yaml").exists()  # the recorder closed its bag on the way out (SIGTERM)
+    assert len(messages_by_topic(out)["/mms1/truth/odom"]) > 0
