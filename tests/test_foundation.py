@@ -100,3 +100,23 @@ def test_component_streams_are_independent_and_reproducible() -> None:
     ]
     for g in others:
         assert not np.allclose(a1, g.standard_normal(5))
+
+
+@pytest.mark.ros
+def test_string_parameters_reach_the_node_as_strings() -> None:
+    """A run id such as 2481085759e6 (hex digits) once arrived as a float and killed every node."""
+    import rclpy
+
+    from nodes.launch.graph import Process
+
+    values = {"run_id": "2481085759e6", "scenario": "/tmp/a b/it's.yaml", "nodes": ["12", "/mms1/geons"]}
+    argv = Process("nodes.x", "/probe", "/ns", values).argv("python")
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node("probe", cli_args=argv[argv.index("--ros-args") :], context=context)
+        got = {k: node.declare_parameter(k, [""] if k == "nodes" else "").value for k in values}
+        node.destroy_node()
+    finally:
+        rclpy.shutdown(context=context)
+    assert got == values

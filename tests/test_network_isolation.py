@@ -1,9 +1,9 @@
-"""navloop's default discovery keeps DDS traffic on this machine, and the check would catch a leak.
+"""navloop's network modes keep DDS traffic on this machine unless asked, and the check would catch a leak.
 
 In a private network namespace that also holds a veth pair with a private address (the project's own
-test host), the doctor's two-process exchange runs once under navloop's defaults and once with
-ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET; the veth transmit counter must stay at 0 for the first and grow
-for the second. The counter is read with ``ip -s -j link`` inside the namespace (sysfs would show the
+test host), the doctor's two-process exchange runs under navloop's default (shared memory only), under
+``NAVLOOP_NETWORK=loopback`` and under ``subnet``; the veth transmit counter must stay at 0 for the first
+two and grow for the third. The counter is read with ``ip -s -j link`` inside the namespace (sysfs would show the
 outer one). IPv6 is disabled and the link left to settle first, so the kernel's own chatter is not counted.
 """
 
@@ -39,18 +39,16 @@ PROBE = textwrap.dedent(
 )
 
 
-def _tx_packets_during_exchange(discovery_range: str | None) -> int:
-    env = dict(os.environ)
-    env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
-    if discovery_range:
-        env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery_range
+def _tx_packets_during_exchange(network: str | None) -> int:
+    env = {k: v for k, v in os.environ.items() if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "NAVLOOP_NETWORK")}
+    if network:
+        env["NAVLOOP_NETWORK"] = network
     selftest = [sys.executable, "-m", "nodes.doctor.selftest", "--pings", "20"]
     out = subprocess.run(
         ["unshare", "-n", "--", "sh", "-c", PROBE, "sh", *selftest],
         env=env,
         capture_output=True,
         text=True,
-        timeout=120,
         check=True,
     )
     before, after = (json.loads(line)[0] for line in out.stdout.strip().splitlines())
@@ -59,10 +57,11 @@ def _tx_packets_during_exchange(discovery_range: str | None) -> int:
 
 
 @pytest.mark.skipif(not NETNS_OK, reason="needs root, unshare and ip to build a private network namespace")
-def test_default_discovery_sends_nothing_on_other_interfaces() -> None:
+def test_default_and_loopback_send_nothing_on_other_interfaces() -> None:
     assert _tx_packets_during_exchange(None) == 0
+    assert _tx_packets_during_exchange("loopback") == 0
 
 
 @pytest.mark.skipif(not NETNS_OK, reason="needs root, unshare and ip to build a private network namespace")
 def test_subnet_discovery_would_be_caught() -> None:
-    assert _tx_packets_during_exchange("SUBNET") > 0
+    assert _tx_packets_during_exchange("subnet") > 0

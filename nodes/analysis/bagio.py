@@ -99,6 +99,13 @@ def scenario_of(info: dict[str, Any], path: Path) -> tuple[Epoch, dict[str, Any]
     return epoch, scenario
 
 
+def _epoch_differs(text: str, epoch: Epoch) -> bool:
+    try:
+        return abs(Epoch.from_iso(text, "GPS") - epoch) > 1e-6
+    except ValueError:
+        return True
+
+
 def check_against_mcap(info: dict[str, Any], path: Path, epoch: Epoch, scenario: dict[str, Any]) -> None:
     """BagError when metadata.yaml contradicts the MCAP file it describes."""
     from mcap.exceptions import McapError
@@ -140,7 +147,7 @@ def check_against_mcap(info: dict[str, Any], path: Path, epoch: Epoch, scenario:
             f"file; remove it and run 'navloop recover {path}' to rebuild it from the MCAP file"
         )
     own = recorded.get("navloop", {}).get(EPOCH_KEY)
-    if own is not None and own != str(info["custom_data"][EPOCH_KEY]):
+    if own is not None and _epoch_differs(own, epoch):
         raise BagError(
             f"{path}/metadata.yaml: custom_data {EPOCH_KEY} = {info['custom_data'][EPOCH_KEY]!r}, but the "
             f"recorder wrote {own!r} into {mcap_path.name}"

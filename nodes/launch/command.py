@@ -20,7 +20,7 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--domain",
         type=int,
-        help="ROS domain of the run (default: ROS_DOMAIN_ID if set, else the first free one of 101..199)",
+        help="ROS domain of the run (default: ROS_DOMAIN_ID if set, else a free one of 101..199)",
     )
     add_network_option(parser)
     parser.add_argument(

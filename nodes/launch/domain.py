@@ -1,8 +1,10 @@
 """One ROS domain per run: two navloop runs on one machine must never hear each other.
 
-A run takes its domain from ``--domain`` or ``ROS_DOMAIN_ID`` when the user names one, else the first
-free one of DOMAINS; "free" means no other navloop run holds its lock file (``flock``, released by the
-kernel when the last process holding it ends, also on a crash). The launcher passes the lock to every
+A run takes its domain from ``--domain`` or ``ROS_DOMAIN_ID`` when the user names one, else a free one
+of DOMAINS; "free" means no other navloop run holds its lock file (``flock``, released by the kernel
+when the last process holding it ends, also on a crash). The search starts at an offset taken from the
+process id, so that runs started together rarely try the same domain, and so that a domain just
+released (whose DDS traffic may still be draining) is not the next one taken. The launcher passes the lock to every
 node it starts, so a domain stays taken while any process of its run is alive.
 
 The locks live in ``/dev/shm``: Fast DDS's shared-memory transport meets every process that shares
@@ -94,8 +96,9 @@ def acquire_domain(
                 f"{f' (pid {pid})' if pid else ''}; choose another"
             )
         return lock
-    for candidate in domains:
-        lock = _try_lock(candidate)
+    start = os.getpid() % len(domains)
+    for k in range(len(domains)):
+        lock = _try_lock(domains[(start + k) % len(domains)])
         if lock is not None:
             return lock
     raise UserError(

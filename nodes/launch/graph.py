@@ -52,10 +52,17 @@ class Process:
         return args
 
 
+def _quoted(text: str) -> str:
+    """A YAML single-quoted string: ROS parses ``-p`` values as YAML, so an unquoted run id such as
+    ``2481085759e6`` would arrive as a number."""
+    return "'" + text.replace("'", "''") + "'"
+
+
 def _param(value: object) -> str:
     if isinstance(value, list):  # a string array; [''] for an empty one (ROS cannot type [])
-        value = value or [""]
-        return "[" + ",".join(f"'{v}'" for v in value) + "]"
+        return "[" + ",".join(_quoted(str(v)) for v in value or [""]) + "]"
+    if isinstance(value, str):
+        return _quoted(value)
     return str(value)
 
 
@@ -119,13 +126,14 @@ def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = 
     (every node also subscribes to /clock through its sim-time source)."""
     run_id = run_id or uuid.uuid4().hex[:12]  # every record of the run carries it
     readers: dict[str, int] = {}
-    for q in processes:
-        for topic in {*q.subscribes, *map(progress_topic, q.watches)}:
+    for q in processes:  # an external node is waited for on its inputs only (not /clock, nor progress)
+        for topic in {*q.subscribes, *([] if q.external else map(progress_topic, q.watches))}:
             readers[topic] = readers.get(topic, 0) + 1
+    started = sum(not q.external for q in processes)
     for p in processes:
         p.params = {"scenario": scenario_path, "seed": seed, "run_id": run_id, **p.params}
         topics = [*p.publishes, *map(progress_topic, [p.name, *p.speaks_for])]
-        expect = {t: readers.get(t, 0) + (len(processes) if t == CLOCK.name else 0) for t in topics}
+        expect = {t: readers.get(t, 0) + (started if t == CLOCK.name else 0) for t in topics}
         p.params["expect_subscribers"] = [f"{t}={n}" for t, n in expect.items() if n]
     return processes
 

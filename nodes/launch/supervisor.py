@@ -101,6 +101,7 @@ class Supervisor:
     ) -> None:
         self.specs = [p for p in processes if not p.external]
         self.external = [p for p in processes if p.external]
+        self.readers = {t: sum(t in p.subscribes for p in processes) for p in self.external for t in p.subscribes}
         self.codec = codec  # msgs_py.convert.Codec of the scenario epoch: stamps -> model time
         self.log_dir = log_dir
         self.duration = duration_s
@@ -151,7 +152,7 @@ class Supervisor:
 
         os.environ.update({k: self.env[k] for k in ("ROS_DOMAIN_ID",) if k in self.env})
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
-        node = rclpy.create_node("navloop_launcher", namespace="/navloop")
+        node = self.node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 
         def on_progress(msg) -> None:
@@ -254,8 +255,8 @@ class Supervisor:
             return
         if not self.watchdog.started():
             waiting = self.watchdog.waiting_to_start()
-            ext = ", ".join(p.name for p in self.external)
-            extra = f"; simulated time starts when the external {ext} has subscribed" if ext else ""
+            missing = self._external_missing()
+            extra = f"; the external {'; '.join(missing)}" if missing else ""
             print(
                 f"starting: {len(self.watchdog.nodes) - len(waiting)} of {len(self.watchdog.nodes)} nodes ready"
                 f" ({wall:.0f} s; waiting for {', '.join(waiting)}){extra}",
@@ -272,6 +273,16 @@ class Supervisor:
             f" | most lagging {worst} ({lags.get(worst, 0.0):.0f} s)",
             flush=True,
         )
+
+    def _external_missing(self) -> list[str]:
+        """For each external node, its input topics it has not subscribed to yet (from the ROS graph:
+        fewer subscribers than the run expects)."""
+        out = []
+        for p in self.external:
+            topics = [t for t in p.subscribes if self.node.count_subscribers(t) < self.readers.get(t, 0)]
+            if topics:
+                out.append(f"{p.name} has not subscribed to {', '.join(topics)} yet")
+        return out
 
     def _stop_all(self) -> None:
         for r in self.running:

@@ -123,9 +123,9 @@ class RecorderNode(SimNode):
 
     def _on_progress(self, msg: Any) -> None:
         rec = self.codec.from_progress(msg)
-        if rec.node not in self.external:  # an external node started by hand knows no run id
+        if rec.node not in self.external or rec.run:  # an external node started by hand knows no run id
             self._checked(rec)
-        else:
+        if rec.node in self.external:
             self.last_external_wall = time.monotonic()
             if rec.node not in self.watermarks.views:  # it follows the protocol: count it as a producer
                 self.watermarks.views[rec.node] = ProducerView(None)
