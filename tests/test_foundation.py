@@ -39,13 +39,24 @@ def test_network_modes_decide_transport_and_range() -> None:
     assert discovery_range({}) == "SUBNET"  # rmw's own default, which navloop never leaves in place
 
 
-def test_importing_nodes_applies_the_default() -> None:
-    env = {
-        k: v for k, v in os.environ.items() if k not in ("ROS_AUTOMATIC_DISCOVERY_RANGE", "NAVLOOP_NETWORK")
-    }
-    code = "import os, nodes; print(os.environ['FASTDDS_BUILTIN_TRANSPORTS'], os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'])"
+def _range_seen_by(code: str) -> str:
+    """ROS_AUTOMATIC_DISCOVERY_RANGE after running ``code`` in a process that starts without it."""
+    env = {k: v for k, v in os.environ.items() if k != "ROS_AUTOMATIC_DISCOVERY_RANGE"}
+    code += "\nimport os; print(os.environ.get('ROS_AUTOMATIC_DISCOVERY_RANGE', 'unset'))"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env, check=True)
-    assert out.stdout.strip() == "SHM SYSTEM_DEFAULT"
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_processes_apply_the_default_and_imports_do_not() -> None:
+    assert _range_seen_by("import nodes.cli, nodes.sim.node, nodes.roles.geons.node") == "unset"
+    navloop_command = "import contextlib, nodes.cli\nwith contextlib.suppress(SystemExit): nodes.cli.main(['-h'])"
+    assert _range_seen_by(navloop_command) == "SYSTEM_DEFAULT"
+
+
+@pytest.mark.ros
+def test_rclpy_started_by_navloop_gets_the_default() -> None:
+    code = "from nodes.rosenv import init_rclpy; import rclpy; init_rclpy(); rclpy.shutdown()"
+    assert _range_seen_by(code) == "SYSTEM_DEFAULT"
 
 
 def test_env_prints_what_a_node_needs_to_join() -> None:

@@ -22,7 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.launch.command import apply_network
     from nodes.rosenv import domain_id, join_variables
 

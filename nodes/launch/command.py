@@ -70,7 +70,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def apply_network(args: argparse.Namespace) -> str:
     """Put the chosen network mode in this process's environment (before rclpy starts); the mode."""
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.rosenv import NETWORK_VAR, apply_safe_defaults, network
 
     if getattr(args, "network", None):
@@ -84,7 +84,7 @@ def apply_network(args: argparse.Namespace) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.launch.graph import build_graph
     from nodes.scenario import load_scenario
 
@@ -121,7 +121,7 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
     """Run a graph of processes on a ROS domain of its own; the Outcome. The domain is chosen and
     printed before anything starts (an external node can be started with it first)."""
     from msgs_py.convert import Codec
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.launch.domain import acquire_domain
     from nodes.launch.supervisor import Supervisor
 
@@ -147,7 +147,7 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
         return Supervisor(
             graph,
             out / "logs",
-            Codec(scenario.epoch),
+            Codec(scenario.epoch.ros_stamp()),
             scenario.duration_s,
             args.quiet,
             lock.domain,

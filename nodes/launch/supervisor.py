@@ -18,11 +18,12 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from msgs_py.contract import SIM_CLOCK
 from nodes.launch import shm
 from nodes.launch.children import spawn
-from nodes.launch.graph import SIM_CLOCK, Process
+from nodes.launch.graph import Process
 from nodes.launch.watchdog import STALL_S, Watchdog
-from nodes.rosenv import child_env
+from nodes.rosenv import child_env, init_rclpy
 
 STATUS_PERIOD_S = 2.0
 
@@ -147,11 +148,11 @@ class Supervisor:
         import rclpy
         from rclpy.signals import SignalHandlerOptions
 
-        from nodes.sim.node import progress_topic
+        from msgs_py.contract import progress_topic
         from nodes.sim.qos import reliable_keep_all
 
-        os.environ.update({k: self.env[k] for k in ("ROS_DOMAIN_ID",) if k in self.env})
-        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
+        os.environ["ROS_DOMAIN_ID"] = self.env["ROS_DOMAIN_ID"]  # this process listens on the run's domain
+        init_rclpy(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
         node = self.node = rclpy.create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import time
     from dataclasses import replace
 
-    from nodes.cli import UserError
+    from nodes.errors import UserError
     from nodes.sweep.cache import Store
     from nodes.sweep.engine import make_engine
     from nodes.sweep.run import make_tasks, run_tasks, verification_sample, verify, write_case_scenarios

@@ -2,7 +2,7 @@
 # Phase 2b 30-km MMS1 case (formation-maintenance maneuvers of 1-3 m/s); Figure 19.
 # Baseline = 10 % of Table 6's 1-sigma values; each variation raises one parameter to its Table 6
 # 1-sigma (the actual value used, not sampled), "all" raises every one. Every case sets all six
-# parameters explicitly (nodes/gnc_averager/accelerometer.py AccelerometerParams field names), so the
+# parameters explicitly (nodes/roles/gnc_averager/accelerometer.py AccelerometerParams field names), so the
 # result does not depend on the base scenario's accelerometer section.
 name: table7_accel
 base: ../phase2b_30km_mms1.yaml

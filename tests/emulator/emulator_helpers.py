@@ -8,7 +8,7 @@ import yaml
 from progress_wait import STALL_S, navloop, progress_key, start_navloop, tree, wait_until  # noqa: F401  (re-exported)
 
 from msgs_py.contract import PROGRESS
-from nodes.replay.bagread import raw_messages
+from nodes.bag.reader import raw_messages
 
 SCENARIO = Path(__file__).with_name("short_mms1.yaml")
 
@@ -79,7 +79,7 @@ def wait_for_sim(run, hours: float, stall_s: float = STALL_S) -> None:
 def contiguous_truth(bag: Path) -> int:
     """The number of ``/mms1/truth/odom`` messages, after checking that they are the run's first ones,
     every 10 s from the epoch, none missing (what a bag cut short must hold)."""
-    from nodes.recorder.node import cdr_stamp_ns
+    from nodes.roles.recorder.node import cdr_stamp_ns
 
     stamps = [cdr_stamp_ns(d) for d in messages_by_topic(bag)["/mms1/truth/odom"]]
     assert stamps == [stamps[0] + 10_000_000_000 * k for k in range(len(stamps))]
