@@ -153,7 +153,7 @@ def check_against_mcap(info: dict[str, Any], path: Path, epoch: Epoch, scenario:
             f"recorder wrote {own!r} into {mcap_path.name}"
         )
     if summary.statistics.message_count:
-        t0 = CdrCodec(epoch).time_from_ns(summary.statistics.message_start_time)
+        t0 = CdrCodec(epoch.ros_stamp()).time_from_ns(summary.statistics.message_start_time)
         duration = float(scenario.get("duration_s") or np.inf)
         if not -1.0 <= t0 <= duration:
             raise BagError(

@@ -247,6 +247,9 @@ class Supervisor:
                         flush=True,
                     )
                 continue
+            if s.node in self._reported_stopped:  # resumed since: its stall clock starts again now
+                self.watchdog.nodes[s.node].since = now
+                continue
             out.append(f"{who} made no progress for {s.quiet_s:.0f} s {where}")
         self._reported_stopped = stopped_now
         return out

@@ -9,7 +9,8 @@ inputs are not there is waiting, not stalled: the watchdog names the first node 
 what it needs and does nothing with it. Done nodes are never stalled, nor is a node whose end is open
 (the recorder of a run with an external node, which records for as long as that node publishes) once
 its producers are all done. At start-up, the nodes that have not announced themselves are named when
-none has for ``stall_s``.
+none has for ``stall_s``. The launcher restarts a node's stall clock when its process resumes after
+being stopped.
 """
 
 from __future__ import annotations

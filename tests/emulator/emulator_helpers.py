@@ -46,7 +46,7 @@ def run_processes(out: Path, run=None) -> list[int]:
         except OSError:
             continue
         if "--ros-args" in cmd and (
-            run is not None or f"scenario:={out}.yaml" in cmd or f"bag:={out}\0" in cmd
+            run is not None or f"scenario:='{out}.yaml'" in cmd or f"bag:='{out}'" in cmd
         ):
             pids.append(pid)
     return pids

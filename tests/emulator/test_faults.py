@@ -38,7 +38,7 @@ def _node_pid(out: Path, run, role: str) -> int:
     pids = [
         p
         for p in run_processes(out, run)
-        if f"nodes.{role}\0".encode() in Path(f"/proc/{p}/cmdline").read_bytes()
+        if f"nodes.roles.{role}\0".encode() in Path(f"/proc/{p}/cmdline").read_bytes()
     ]
     assert len(pids) == 1, pids
     return pids[0]

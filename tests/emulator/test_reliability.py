@@ -128,7 +128,9 @@ def test_kill_9_of_the_recorder_is_recoverable(tmp_path: Path) -> None:
     run = start_long_run(out)
     wait_for_sim(run, 2.0)
     recorder = [
-        p for p in run_processes(out, run) if b"nodes.roles.recorder" in Path(f"/proc/{p}/cmdline").read_bytes()
+        p
+        for p in run_processes(out, run)
+        if b"nodes.roles.recorder" in Path(f"/proc/{p}/cmdline").read_bytes()
     ]
     assert len(recorder) == 1
     os.kill(recorder[0], signal.SIGKILL)

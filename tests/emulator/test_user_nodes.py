@@ -61,17 +61,23 @@ def external_run(tmp_path_factory) -> dict:
     run = start_navloop(
         "run", str(SCENARIO), "--out", str(out), "--external", "geons", "--external-quiet-s", "10"
     )
-    user = _user_node(_domain(run), "estimator", "121", "0.05")
-    wait_for_sim(run, 0.2)
-    pids = [*tree(run.proc.pid), user.proc.pid]
-    sockets = {pid: inet_sockets(pid) for pid in pids}
-    res, user_res = run.wait(), user.wait(stall_s=120.0)
-    return {"out": out, "run": res, "user": user_res, "sockets": sockets}
+    user = None
+    try:
+        user = _user_node(_domain(run), "estimator", "121", "0.05")
+        wait_for_sim(run, 0.2)
+        pids = [*tree(run.proc.pid), user.proc.pid]
+        sockets = {pid: inet_sockets(pid) for pid in pids}
+        res, user_res = run.wait(), user.wait(stall_s=120.0)
+    finally:  # after a failure: no process left behind
+        for proc in (run, user):
+            if proc is not None and proc.proc.poll() is None:
+                proc.kill()
+    return {"out": out, "run": res, "user": user_res, "pids": pids, "sockets": sockets}
 
 
 def test_no_process_of_a_run_holds_an_inet_socket(external_run) -> None:
     """#14 item 10: every navloop process used to bind UDP sockets on 0.0.0.0 (28 during an MMS1 run)."""
-    assert len(external_run["sockets"]) >= 7  # the launcher, its five nodes, the user's node
+    assert len(external_run["sockets"]) >= 7, external_run["pids"]  # the launcher, its five nodes, the user's
     assert {pid: s for pid, s in external_run["sockets"].items() if s} == {}
 
 
@@ -98,12 +104,18 @@ def test_replay_waits_for_a_users_subscriber(base_run: Path) -> None:
     domain = int(os.environ["ROS_DOMAIN_ID"])  # the test session's own (tests/conftest.py)
     topic = "/mms1/gps/pseudoranges"
     replay = start_navloop("replay", str(base_run), "--topics", topic, "--domain", str(domain))
-    wait_until(
-        lambda: any("waiting up to" in ln for ln in replay.stdout) or replay.proc.poll() is not None,
-        lambda: 0,
-    )
-    user = _user_node(domain, "count", topic, "121")
-    user_res, res = user.wait(stall_s=120.0), replay.wait()
+    user = None
+    try:
+        wait_until(
+            lambda: any("waiting up to" in ln for ln in replay.stdout) or replay.proc.poll() is not None,
+            lambda: 0,
+        )
+        user = _user_node(domain, "count", topic, "121")
+        user_res, res = user.wait(stall_s=120.0), replay.wait()
+    finally:
+        for proc in (replay, user):
+            if proc is not None and proc.proc.poll() is None:
+                proc.kill()
     assert res.returncode == 0, res.stdout + res.stderr
     assert "received 121" in user_res.stdout
     assert (

@@ -33,7 +33,9 @@ def _count(node, topic: str, n: int) -> int:
 
 
 def _state(stamp, xyz: tuple[float, float, float]) -> PointCloud2:
-    fields = [PointField(name=c, offset=8 * k, datatype=PointField.FLOAT64, count=1) for k, c in enumerate("xyz")]
+    fields = [
+        PointField(name=c, offset=8 * k, datatype=PointField.FLOAT64, count=1) for k, c in enumerate("xyz")
+    ]
     msg = PointCloud2(height=1, width=1, fields=fields, is_bigendian=False, point_step=24, row_step=24)
     msg.header.stamp, msg.header.frame_id = stamp, "eme2000"
     msg.data = struct.pack("<3d", *xyz)
