@@ -10,6 +10,8 @@ from __future__ import annotations
 import json
 import os
 import sys
+import threading
+import time
 from pathlib import Path
 
 import pytest
@@ -52,6 +54,24 @@ def _domain(run) -> int:
     return int(line.split()[2].rstrip(","))
 
 
+def _sample_sockets(run, user, sockets: dict[str, list[str]]) -> None:
+    """Until the run ends: the inet sockets of the launcher, its nodes and the user's node, by process."""
+    while run.proc.poll() is None:
+        for pid in [*tree(run.proc.pid), user.proc.pid]:
+            try:
+                args = Path(f"/proc/{pid}/cmdline").read_bytes().decode().split("\0")
+            except OSError:
+                continue
+            name = (
+                args[args.index("-m") + 1]
+                if "-m" in args
+                else next((a for a in args if a.endswith(".py")), str(pid))
+            )
+            sockets.setdefault(name, [])
+            sockets[name] += [s for s in inet_sockets(pid) if s not in sockets[name]]
+        time.sleep(0.2)
+
+
 @pytest.fixture(scope="module")
 def external_run(tmp_path_factory) -> dict:
     """``--external geons`` with a slow user estimator (50 ms a message) started after the run: the
@@ -64,21 +84,24 @@ def external_run(tmp_path_factory) -> dict:
     user = None
     try:
         user = _user_node(_domain(run), "estimator", "121", "0.05")
+        sockets: dict[str, list[str]] = {}  # process -> every inet socket it was seen holding
+        sampler = threading.Thread(target=_sample_sockets, args=(run, user, sockets), daemon=True)
+        sampler.start()
         wait_for_sim(run, 0.2)
-        pids = [*tree(run.proc.pid), user.proc.pid]
-        sockets = {pid: inet_sockets(pid) for pid in pids}
         res, user_res = run.wait(), user.wait(stall_s=120.0)
+        sampler.join()
     finally:  # after a failure: no process left behind
         for proc in (run, user):
             if proc is not None and proc.proc.poll() is None:
                 proc.kill()
-    return {"out": out, "run": res, "user": user_res, "pids": pids, "sockets": sockets}
+    return {"out": out, "run": res, "user": user_res, "sockets": sockets}
 
 
 def test_no_process_of_a_run_holds_an_inet_socket(external_run) -> None:
     """#14 item 10: every navloop process used to bind UDP sockets on 0.0.0.0 (28 during an MMS1 run)."""
-    assert len(external_run["sockets"]) >= 7, external_run["pids"]  # the launcher, its five nodes, the user's
-    assert {pid: s for pid, s in external_run["sockets"].items() if s} == {}
+    roles = ("recorder", "truth_world", "navigator", "gnc_averager", "sim_clock")
+    assert set(external_run["sockets"]) >= {"nodes.cli", *(f"nodes.roles.{r}" for r in roles), str(USER_NODE)}
+    assert {name: s for name, s in external_run["sockets"].items() if s} == {}
 
 
 def test_an_external_estimator_is_recorded_until_it_is_done(external_run) -> None:
