@@ -68,6 +68,19 @@ class Recovered:
     repaired: bool  # False: the MCAP file was complete already (only metadata.yaml written, if missing)
 
 
+def _definition(opcode: int, stream: ReadDataStream, scan: Scan) -> bool:
+    """Register a schema or channel record (whether the record was one)."""
+    if opcode == Opcode.SCHEMA:
+        schema = Schema.read(stream)
+        scan.schemas[schema.id] = schema
+    elif opcode == Opcode.CHANNEL:
+        channel = Channel.read(stream)
+        scan.channels[channel.id] = channel
+    else:
+        return False
+    return True
+
+
 def _chunk_contents(chunk: Chunk, scan: Scan) -> dict[int, list[tuple[int, int]]]:
     """Register the chunk's schemas, channels and messages; the message index entries per channel.
     Raises on a CRC mismatch or a malformed record (the chunk is then not complete)."""
@@ -76,13 +89,9 @@ def _chunk_contents(chunk: Chunk, scan: Scan) -> dict[int, list[tuple[int, int]]
     while stream.count < size:
         offset = stream.count
         opcode, length = stream.read1(), stream.read8()
-        if opcode == Opcode.SCHEMA:
-            schema = Schema.read(stream)
-            scan.schemas[schema.id] = schema
-        elif opcode == Opcode.CHANNEL:
-            channel = Channel.read(stream)
-            scan.channels[channel.id] = channel
-        elif opcode == Opcode.MESSAGE:
+        if _definition(opcode, stream, scan):
+            continue
+        if opcode == Opcode.MESSAGE:
             msg = Message.read(stream, length)
             entries.setdefault(msg.channel_id, []).append((msg.log_time, offset))
         else:
@@ -162,13 +171,8 @@ def scan(path: Path) -> Scan:
                 out.metadata[md.name] = md.metadata
                 out.metadata_indexes.append(MetadataIndex(pos, end - pos, md.name))
                 out.keep = end
-            else:  # header, or records outside chunks
-                if opcode == Opcode.SCHEMA:
-                    schema = Schema.read(stream)
-                    out.schemas[schema.id] = schema
-                elif opcode == Opcode.CHANNEL:
-                    channel = Channel.read(stream)
-                    out.channels[channel.id] = channel
+            else:  # header, or schemas and channels outside chunks
+                _definition(opcode, stream, out)
                 out.keep = end
             pos = end
         if pending and out.chunk_indexes:  # cut inside the last chunk's message indexes

@@ -84,3 +84,13 @@ def contiguous_truth(bag: Path) -> int:
     stamps = [cdr_stamp_ns(d) for d in messages_by_topic(bag)["/mms1/truth/odom"]]
     assert stamps == [stamps[0] + 10_000_000_000 * k for k in range(len(stamps))]
     return len(stamps)
+
+
+def in_mount_namespace(script: str, *args: str, env: dict | None = None):
+    """``sh -c SCRIPT sh ARGS...`` in a mount namespace of its own (``unshare -m``, root): what it mounts
+    is seen by it alone and goes with it. Its output, completed."""
+    import subprocess
+
+    return subprocess.run(
+        ["unshare", "-m", "sh", "-c", script, "sh", *args], capture_output=True, text=True, env=env
+    )

@@ -5,13 +5,12 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
 import sys
 from pathlib import Path
 
 import pytest
 import yaml
-from emulator_helpers import navloop
+from emulator_helpers import in_mount_namespace, navloop
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
@@ -33,22 +32,8 @@ def test_a_read_only_bag_is_replayed_and_analysed(base_run: Path, tmp_path: Path
         '"$2" -m nodes.cli analyze "$1" --no-plots; echo "rc=$?"; '
         '"$2" -m nodes.cli analyze "$1" --no-plots --out "$3"; echo "rc=$?"'
     )
-    res = subprocess.run(
-        [
-            "unshare",
-            "-m",
-            "sh",
-            "-c",
-            script,
-            "sh",
-            str(bag),
-            sys.executable,
-            str(tmp_path / "report"),
-            os.environ["ROS_DOMAIN_ID"],
-        ],
-        capture_output=True,
-        text=True,
-    )
+    report, domain = str(tmp_path / "report"), os.environ["ROS_DOMAIN_ID"]
+    res = in_mount_namespace(script, str(bag), sys.executable, report, domain)
     assert "Traceback" not in res.stdout + res.stderr, res.stdout + res.stderr
     codes = [ln for ln in res.stdout.splitlines() if ln.startswith("rc=")]
     assert codes == ["rc=0", "rc=2", "rc=0"], res.stdout + res.stderr

@@ -11,7 +11,6 @@ import json
 import os
 import shutil
 import signal
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -20,6 +19,7 @@ import pytest
 from emulator_helpers import (
     SCENARIO,
     contiguous_truth,
+    in_mount_namespace,
     messages_by_topic,
     run_processes,
     start_long_run,
@@ -124,23 +124,8 @@ def test_a_full_disk_stops_the_run_with_one_line_and_a_valid_bag(tmp_path: Path)
         '"$2" -m nodes.cli recover "$4"; echo "rc=$?"; cp -r "$4" "$5"'
     )
     env = {k: v for k, v in os.environ.items() if k != "ROS_DOMAIN_ID"}
-    res = subprocess.run(
-        [
-            "unshare",
-            "-m",
-            "sh",
-            "-c",
-            script,
-            "sh",
-            str(disk),
-            sys.executable,
-            str(scenario),
-            str(out),
-            str(tmp_path / "copy"),
-        ],
-        capture_output=True,
-        text=True,
-        env=env,
+    res = in_mount_namespace(
+        script, str(disk), sys.executable, str(scenario), str(out), str(tmp_path / "copy"), env=env
     )
     lines = res.stdout.strip().splitlines()
     assert "Traceback" not in res.stdout + res.stderr, res.stdout + res.stderr
