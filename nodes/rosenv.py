@@ -26,8 +26,11 @@ skip that second start-up.
 
 from __future__ import annotations
 
+import contextlib
 import os
+import tempfile
 from collections.abc import Mapping
+from pathlib import Path
 
 FASTDDS_PROFILE = os.path.join(os.path.dirname(__file__), "sim", "fastdds_profile.xml")
 NETWORK_VAR = "NAVLOOP_NETWORK"
@@ -74,6 +77,42 @@ def init_rclpy(**kwargs) -> None:
     import rclpy
 
     rclpy.init(**kwargs)
+
+
+def create_node(*args, **kwargs):
+    """``rclpy.create_node`` one process at a time per domain.
+
+    Fast DDS creates a context's participant with its first node, taking the first free participant
+    id of the domain by opening that id's shared-memory ports. Participants created at the same
+    instant on a loaded machine can both end up on one id, and one of them then never hears some of
+    the others. So navloop's processes create their first node under a lock file beside the domain
+    locks."""
+    import rclpy
+
+    with participant_creation(domain_id()):
+        return rclpy.create_node(*args, **kwargs)
+
+
+@contextlib.contextmanager
+def participant_creation(domain: int):
+    """Hold the domain's participant-creation lock (machine-wide, ``/dev/shm``) for the ``with`` body."""
+    import fcntl
+
+    directory = locks_dir()
+    with open(directory / f"{domain}.participants", "a") as f:
+        fcntl.flock(f, fcntl.LOCK_EX)
+        yield
+
+
+def locks_dir() -> Path:
+    """navloop's lock files: in ``/dev/shm``, whose scope is the scope of Fast DDS's shared memory
+    (every process that shares it, across network namespaces)."""
+    base = Path("/dev/shm") if Path("/dev/shm").is_dir() else Path(tempfile.gettempdir())
+    path = base / "navloop-domains"
+    if not path.is_dir():
+        path.mkdir(exist_ok=True)
+        os.chmod(path, 0o1777)  # shared by every user's processes, like /tmp
+    return path
 
 
 def child_env(

@@ -16,7 +16,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from nodes.rosenv import child_env, init_rclpy
+from nodes.rosenv import child_env, create_node, init_rclpy
 
 PING, PONG = "navloop_doctor/ping", "navloop_doctor/pong"
 
@@ -46,7 +46,7 @@ def _echo(namespace: str) -> int:
     from std_msgs.msg import Header
 
     init_rclpy()
-    node = rclpy.create_node("navloop_doctor_echo", namespace=namespace)
+    node = create_node("navloop_doctor_echo", namespace=namespace)
     pub = node.create_publisher(Header, PONG, _reliable_qos())
     node.create_subscription(Header, PING, pub.publish, _reliable_qos())
     with contextlib.suppress(Exception):  # ended by a signal: nothing to report
@@ -70,7 +70,7 @@ def run_selftest(
     )
     context = rclpy.Context()
     init_rclpy(context=context)
-    node = rclpy.create_node("navloop_doctor", namespace=namespace, context=context)
+    node = create_node("navloop_doctor", namespace=namespace, context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     received: dict[int, float] = {}

@@ -123,6 +123,7 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
     from msgs_py.convert import Codec
     from nodes.errors import UserError
     from nodes.launch.domain import acquire_domain
+    from nodes.launch.graph import external_outputs
     from nodes.launch.supervisor import Supervisor
 
     mode = apply_network(args)
@@ -141,7 +142,8 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
             if p.external:
                 print(
                     f"external {p.name}: start it now on ROS domain {lock.domain}; simulated time starts once it "
-                    f"subscribes to {', '.join(p.subscribes)} (it publishes {', '.join(p.publishes[:-1])})",
+                    f"subscribes to {', '.join(p.subscribes)} and publishes {', '.join(external_outputs([p.name]))}"
+                    f" (also recorded: {', '.join(t for t in p.publishes[1:-1])})",
                     flush=True,
                 )
         return Supervisor(
@@ -215,7 +217,9 @@ def report_run(out: Path, outcome, label: str, seed: int) -> int:
             log = out / "logs" / log_name(name)
             why = _last_line(log)
             said.append(why)
-            print(f"navloop: FAILED node {name} (exit {outcome.exit_codes[name]}){f': {why}' if why else ''}; see {log}")
+            print(
+                f"navloop: FAILED node {name} (exit {outcome.exit_codes[name]}){f': {why}' if why else ''}; see {log}"
+            )
         if _disk_full(out):
             closed = any("bag was closed" in why for why in said)
             print(

@@ -16,23 +16,17 @@ from __future__ import annotations
 
 import fcntl
 import os
-import tempfile
 from pathlib import Path
 
 from nodes.errors import UserError
+from nodes.rosenv import locks_dir
 
 DOMAINS = range(101, 200)  # clear of 0 (everyone's default) and of the test suite's 1..100
-SHM_DIR = Path("/dev/shm")
 
 
 def lock_dir() -> Path:
     """Where the domain locks live: beside the shared-memory segments they keep apart."""
-    base = SHM_DIR if SHM_DIR.is_dir() else Path(tempfile.gettempdir())
-    path = base / "navloop-domains"
-    if not path.is_dir():
-        path.mkdir(exist_ok=True)
-        os.chmod(path, 0o1777)  # shared by every user's runs, like /tmp
-    return path
+    return locks_dir()
 
 
 class DomainLock:

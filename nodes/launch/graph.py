@@ -80,6 +80,16 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] = ROLES) -> l
     return out
 
 
+def external_outputs(external: list[str]) -> list[str]:
+    """The topic each external node must publish before simulated time starts: its role's first output
+    (``/mms1/geons`` -> ``/mms1/geons/state``, the estimate)."""
+    out = []
+    for name in external:
+        namespace, _, role = name.rpartition("/")
+        out.append(f"{namespace}/{PUBLISHES[role][0]}")
+    return out
+
+
 def recorder(
     spacecraft: list[str],
     bag_dir: str,
@@ -87,12 +97,17 @@ def recorder(
     external: list[str] = (),
     quiet_s: float = 0.0,
 ) -> Process:
-    """The recorder of every topic; ``external`` nodes are recorded until they say they are done (their
-    progress, if they publish it) or have been quiet for ``quiet_s`` wall seconds after the rest."""
+    """The recorder of every topic. It waits for a publisher of each ``external`` node's estimate at
+    start, and records them until they say they are done (their progress, if they publish it) or have
+    been quiet for ``quiet_s`` wall seconds after the rest."""
     topics = recorded_topics(spacecraft)
     params = {"bag": bag_dir, "nodes": producers, "topics": topics}
     if external:
-        params |= {"external": list(external), "quiet_s": float(quiet_s)}
+        params |= {
+            "external": list(external),
+            "external_outputs": external_outputs(external),
+            "quiet_s": float(quiet_s),
+        }
     return Process(
         "nodes.roles.recorder",
         RECORDER,

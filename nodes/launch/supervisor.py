@@ -21,9 +21,9 @@ from pathlib import Path
 from msgs_py.contract import SIM_CLOCK
 from nodes.launch import shm
 from nodes.launch.children import spawn
-from nodes.launch.graph import Process
+from nodes.launch.graph import Process, external_outputs
 from nodes.launch.watchdog import STALL_S, Watchdog
-from nodes.rosenv import child_env, init_rclpy
+from nodes.rosenv import child_env, create_node, init_rclpy
 
 STATUS_PERIOD_S = 2.0
 
@@ -102,7 +102,9 @@ class Supervisor:
     ) -> None:
         self.specs = [p for p in processes if not p.external]
         self.external = [p for p in processes if p.external]
-        self.readers = {t: sum(t in p.subscribes for p in processes) for p in self.external for t in p.subscribes}
+        self.readers = {
+            t: sum(t in p.subscribes for p in processes) for p in self.external for t in p.subscribes
+        }
         self.codec = codec  # msgs_py.convert.Codec of the scenario epoch: stamps -> model time
         self.log_dir = log_dir
         self.duration = duration_s
@@ -153,7 +155,7 @@ class Supervisor:
 
         os.environ["ROS_DOMAIN_ID"] = self.env["ROS_DOMAIN_ID"]  # this process listens on the run's domain
         init_rclpy(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our own handlers stop the run
-        node = self.node = rclpy.create_node("navloop_launcher", namespace="/navloop")
+        node = self.node = create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 
         def on_progress(msg) -> None:
@@ -284,8 +286,11 @@ class Supervisor:
         out = []
         for p in self.external:
             topics = [t for t in p.subscribes if self.node.count_subscribers(t) < self.readers.get(t, 0)]
+            unpublished = [t for t in external_outputs([p.name]) if not self.node.count_publishers(t)]
             if topics:
                 out.append(f"{p.name} has not subscribed to {', '.join(topics)} yet")
+            if unpublished:
+                out.append(f"{p.name} has no publisher of {', '.join(unpublished)} yet")
         return out
 
     def _stop_all(self) -> None:

@@ -49,6 +49,7 @@ class Watchdog:
     stall_s: float
     nodes: dict[str, _Node] = field(default_factory=dict)
     last_start_event: float = 0.0  # wall time a node was last started or announced itself
+    running: bool = False  # some node has a watermark in model time: every node had announced itself
 
     def watch(
         self,
@@ -71,12 +72,14 @@ class Watchdog:
             node.since = now
         if node.watermark == UNSEEN:
             self.last_start_event = now
+        self.running = self.running or watermark >= 0.0
         node.watermark = max(node.watermark, watermark)
         node.done = node.done or done
 
     def started(self) -> bool:
-        """Every watched node has announced itself."""
-        return all(n.watermark > UNSEEN for n in self.nodes.values())
+        """Every watched node has announced itself (or simulated time runs: the clock driver heard them
+        all, though this process may not have heard each of them yet)."""
+        return self.running or all(n.watermark > UNSEEN for n in self.nodes.values())
 
     def waiting_to_start(self) -> list[str]:
         return [name for name, n in self.nodes.items() if n.watermark == UNSEEN]
@@ -101,7 +104,7 @@ class Watchdog:
             return []
         out = []
         for name, node in self.nodes.items():
-            if node.done:
+            if node.done or node.watermark == UNSEEN:  # not heard from yet: nothing to judge it by
                 continue
             through = self._inputs_through(node)
             if node.open_end and through == math.inf:

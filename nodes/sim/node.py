@@ -24,7 +24,7 @@ from msgs_py.contract import DIAGNOSTICS, PROGRESS, progress_topic
 from msgs_py.convert import CdrCodec
 from msgs_py.records import Progress
 from nodes.errors import UserError
-from nodes.rosenv import init_rclpy
+from nodes.rosenv import create_node, init_rclpy
 from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
 
@@ -64,10 +64,9 @@ class SimNode:
     outputs: dict[str, str] = {}  # relative topic -> message type
 
     def __init__(self, args: Sequence[str] | None = None) -> None:
-        import rclpy
         from rclpy.parameter import Parameter
 
-        self.node = rclpy.create_node(
+        self.node = create_node(
             self.role, cli_args=list(args or []), parameter_overrides=[Parameter("use_sim_time", value=True)]
         )
         self.log = self.node.get_logger()

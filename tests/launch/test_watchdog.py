@@ -99,3 +99,12 @@ def test_start_up_names_who_has_not_announced_itself() -> None:
     w.on_progress(REC, ready, False, 151.0)
     assert w.started() and w.start_stalled(1e6) == []
     assert not math.isinf(w.nodes[GEONS].watermark)
+
+
+def test_a_node_the_launcher_has_not_heard_is_not_judged() -> None:
+    """Discovery can be late for the launcher alone: once simulated time runs, the run has started
+    (the clock driver heard every node), and a node the launcher never heard is not called stalled."""
+    w = _graph()
+    _marks(w, 10.0, clock=3600.0, nav=1800.0, geons=1800.0, rec=1800.0)  # truth_world not heard yet
+    assert w.started()
+    assert _stalled(w, 10.0 + 10 * STALL) == []  # truth unseen; nav waits on it

@@ -6,8 +6,10 @@ many messages as the producer says it published; its own watermark (for the cloc
 the smallest trusted one. When every producer is done it closes the bag and writes ``counts.json``
 (published and recorded message counts per topic); on SIGINT/SIGTERM it closes the bag validly too.
 
-External nodes (``--external``: the user's own, not started by the launcher) are recorded until they
-are done: if one publishes progress records (``<node>/progress``, as a ``SimNode`` does), its done
+External nodes (``--external``: the user's own, not started by the launcher) are waited for at
+start until their estimate topic (``external_outputs``) has a publisher matched with the recorder, so
+that none of their outputs can be published before the recorder hears them; they are recorded until
+they are done: if one publishes progress records (``<node>/progress``, as a ``SimNode`` does), its done
 record ends it and its counts are checked like any producer's; otherwise, once every navloop producer
 is done, recording ends when none of its topics has brought a message for ``quiet_s`` wall seconds.
 
@@ -49,7 +51,14 @@ class RecorderNode(SimNode):
     role = "recorder"
 
     def extra_parameters(self) -> dict[str, Any]:
-        return {"bag": "", "topics": [""], "nodes": [""], "external": [""], "quiet_s": 30.0}
+        return {
+            "bag": "",
+            "topics": [""],
+            "nodes": [""],
+            "external": [""],
+            "external_outputs": [""],
+            "quiet_s": 30.0,
+        }
 
     def setup(self) -> None:
         if not self.param["bag"]:
@@ -68,16 +77,27 @@ class RecorderNode(SimNode):
         self.external_ended: dict[str, str] = {}  # node -> how its recording ended
         self.last_external_wall = time.monotonic()
         qos = reliable_keep_all()
+        self.recording = {}
         for item in [i for i in self.param["topics"] if i]:
             name, _, type_name = item.partition("=")
             self.bag.add_topic(name, type_name, RECORDED_QOS)
             # raw: the serialized bytes are written as they are; no publisher is required to exist
-            self.node.create_subscription(self._type(type_name), name, self._writer_for(name), qos, raw=True)
+            self.recording[name] = self.node.create_subscription(
+                self._type(type_name), name, self._writer_for(name), qos, raw=True
+            )
         for name in self.external:
             self.node.create_subscription(
                 self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
             )
         self.final_published: dict[str, int] = {}
+
+    def _unmatched(self) -> list[str]:
+        """As every node, plus a publisher on each external node's estimate topic."""
+        outputs = [t for t in self.param["external_outputs"] if t]
+        missing = [
+            f"a publisher of {t} (external)" for t in outputs if self.recording[t].get_publisher_count() == 0
+        ]
+        return [*super()._unmatched(), *missing]
 
     @staticmethod
     def _topics_of(node: str) -> set[str]:
