@@ -10,8 +10,12 @@ environment).
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).with_name("support")))  # helpers shared by the tests: oracle, synthetic
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 if not os.environ.get("ROS_DOMAIN_ID", "").strip():

@@ -120,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
 def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
     """Run a graph of processes on a ROS domain of its own; the Outcome. The domain is chosen and
     printed before anything starts (an external node can be started with it first)."""
-    from msgs_py.convert import Codec
+    from msgs_py.codec import Codec
     from nodes.errors import UserError
     from nodes.launch.domain import acquire_domain
     from nodes.launch.graph import external_outputs

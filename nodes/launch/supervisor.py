@@ -105,7 +105,7 @@ class Supervisor:
         self.readers = {
             t: sum(t in p.subscribes for p in processes) for p in self.external for t in p.subscribes
         }
-        self.codec = codec  # msgs_py.convert.Codec of the scenario epoch: stamps -> model time
+        self.codec = codec  # msgs_py.codec.Codec of the scenario epoch: progress records, model time
         self.log_dir = log_dir
         self.duration = duration_s
         self.quiet = quiet
@@ -158,14 +158,15 @@ class Supervisor:
         node = self.node = create_node("navloop_launcher", namespace="/navloop")
         msg_type = __import__("diagnostic_msgs.msg", fromlist=["DiagnosticArray"]).DiagnosticArray
 
-        def on_progress(msg) -> None:
-            rec = self.codec.from_progress(msg)
+        def on_progress(data: bytes) -> None:
+            rec = self.codec.from_progress(data)
             self.watermarks[rec.node] = rec.t
             self.watchdog.on_progress(rec.node, rec.t, rec.done, time.monotonic())
 
         for spec in self.specs:
             for name in [spec.name, *spec.speaks_for]:
-                node.create_subscription(msg_type, progress_topic(name), on_progress, reliable_keep_all())
+                topic = progress_topic(name)
+                node.create_subscription(msg_type, topic, on_progress, reliable_keep_all(), raw=True)
         return rclpy, node
 
     def run(self) -> Outcome:

@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import yaml
+from synthetic import SyntheticSpacecraft, kepler_states, write_bag
 
 from nodes.analysis.bagio import BagError, read_bag
-from nodes.analysis.synthetic import SyntheticSpacecraft, kepler_states, write_bag
 from nodes.astro.constants import RE
 from nodes.astro.time import Epoch
 

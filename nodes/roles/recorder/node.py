@@ -27,7 +27,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from msgs_py.contract import PROGRESS, PUBLISHES, progress_topic
+from msgs_py.contract import PROGRESS, outputs_of, progress_topic
+from nodes.bag import EPOCH_KEY, SCENARIO_KEY
 from nodes.bag.recover import recover
 from nodes.bag.writer import BagWriter
 from nodes.errors import UserError
@@ -61,11 +62,10 @@ class RecorderNode(SimNode):
         }
 
     def setup(self) -> None:
-        if not self.param["bag"]:
-            raise SystemExit(f"{self.name}: parameter 'bag' (output bag directory) is required")
+        self.required("bag", "the output bag directory")
         custom = {
-            "navloop.epoch": self.scenario.epoch.to_iso("GPS"),
-            "navloop.scenario": self.scenario.to_yaml(),
+            EPOCH_KEY: self.scenario.epoch.to_iso("GPS"),
+            SCENARIO_KEY: self.scenario.to_yaml(),
             "navloop.seed": str(self.seed),
         }
         try:
@@ -102,7 +102,7 @@ class RecorderNode(SimNode):
     @staticmethod
     def _topics_of(node: str) -> set[str]:
         namespace, _, role = node.rpartition("/")
-        return {f"{namespace}/{t}" for t in PUBLISHES.get(role, ())}
+        return {f"{namespace}/{t.name}" for t in outputs_of(role) if t.producer == role}
 
     def producers(self) -> dict[str, None]:
         """Every navloop producer, counting all the topics its records list."""
