@@ -44,7 +44,7 @@ def test_an_epoch_that_is_not_the_bags(tmp_path: Path) -> None:
     _edit_metadata(bag, lambda info: info["custom_data"].update({"navloop.epoch": "2017-05-16T00:00:00"}))
     with pytest.raises(
         BagError,
-        match=r"navloop\.epoch = '2017-05-16T00:00:00', but the messages start at 2017-05-15T00:00:00.* -86400 s from it",
+        match=r"navloop\.epoch = '2017-05-16T00:00:00', but the recorder wrote '2017-05-15T00:00:00.*' into epoch_0\.mcap",
     ):
         read_bag(bag, jobs=1)
 

@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import toy_role
+from progress_wait import navloop_env
 
 from msgs_py import contract
 from nodes.analysis.bagio import read_bag
@@ -54,7 +55,7 @@ def test_the_graph_and_the_batch_runner_pick_the_toy_up(toy) -> None:
 def test_the_recorder_and_the_analysis_reader_pick_the_toy_up(toy, tmp_path: Path) -> None:
     out = tmp_path / "toy_run"
     cmd = [sys.executable, toy_role.__file__, "run", str(SCENARIO), "--out", str(out), "--quiet"]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=navloop_env())
     assert res.returncode == 0, res.stdout + res.stderr
     counts = json.loads((out / "counts.json").read_text())
     assert counts["/mms1/toy/radius"] == {"published": 61, "recorded": 61}
