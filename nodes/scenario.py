@@ -18,6 +18,9 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
     uso_clock: {...}                 # USO truth clock (nodes.truth_world.uso_clock.UsoClockParams)
     accelerometer: {...}             # thrust-acceleration knowledge errors (nodes.gnc_averager)
     geons: {...}                     # the onboard filter (nodes.geons.config.GeonsConfig)
+    analysis:
+      settle_s: 31919                # estimates before this (the filter's initial convergence) are left
+                                     # out of verdicts, maxima and consistency (default 0)
     spacecraft:                      # required, 1..4 of mms1..mms4
       - name: mms1
         initial:                     # exactly one of:
@@ -67,6 +70,7 @@ TOP_LEVEL = {
     "truth",
     "onboard",
     "spacecraft",
+    "analysis",
     *MODEL_SECTIONS,
 }
 TRUTH_STEPS = (1.0, 2.0, 5.0, 10.0)
@@ -122,6 +126,7 @@ class Scenario:
     onboard_force_model: Any
     spacecraft: tuple[SpacecraftConfig, ...]
     mapping: Mapping[str, Any] = field(repr=False)  # the file's content as loaded (for records and sweeps)
+    settle_s: float = 0.0  # analysis.settle_s: the judged window starts here (model s)
 
     def spacecraft_named(self, name: str) -> SpacecraftConfig:
         for sc in self.spacecraft:
@@ -194,6 +199,11 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
             "truth.output_step_s",
             f"{step!r}: must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
         )
+    analysis = f.get(mapping, "analysis", dict, default={})
+    f.known(analysis, {"settle_s"}, "analysis")
+    settle = f.number(analysis, "settle_s", default=0.0, where="analysis.")
+    if not 0.0 <= settle < duration:
+        f.fail("analysis.settle_s", f"{settle!r}: must be >= 0 and below duration_s ({duration!r})")
     onboard = f.get(mapping, "onboard", dict, default={})
     f.known(onboard, {"force_model", "spacecraft"}, "onboard")
     from nodes.astro import forces
@@ -217,7 +227,9 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
         for section, params in sc.sections.items():
             if MODEL_SECTIONS[section]:
                 f.call(f"spacecraft[{sc.name}].{section}", _construct, section, params)
-    return Scenario(name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, dict(mapping))
+    return Scenario(
+        name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, dict(mapping), settle
+    )
 
 
 def _force_model(f: _Fields, section: Mapping, default: Any, where: str) -> Any:

@@ -92,11 +92,11 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
     ),
     "burn after the end": (
         _set("spacecraft.0.burns.1.start_s", 600000.0),
-        "spacecraft[mms1].burns[1].start_s: 600000.0: outside the run [0, 518400.0]",
+        "spacecraft[mms1].burns[1].start_s: 600000.0: outside the run [0, 550800.0]",
     ),
     "overlapping burns": (
-        _set("spacecraft.0.burns.1.start_s", 206200.0),
-        "spacecraft[mms1].burns: burns starting at 206130.0 s and 206200.0 s overlap",
+        _set("spacecraft.0.burns.1.start_s", 240760.0),
+        "spacecraft[mms1].burns: burns starting at 240690.0 s and 240760.0 s overlap",
     ),
     "unknown top-level field": (_set("durations_s", 1.0), "top level: unknown field(s) ['durations_s']"),
     "unknown receiver field": (
@@ -170,7 +170,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 def _navloop_run(argv_prefix: list[str], tmp_path: Path) -> tuple[subprocess.CompletedProcess, Path, Path]:
     bad = tmp_path / "bad.yaml"
-    bad.write_text(GOOD.read_text().replace("duration_s: 518400.0", 'duration_s: "6 days"'))
+    bad.write_text(GOOD.read_text().replace("duration_s: 550800.0", 'duration_s: "6 days"'))
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, *argv_prefix, "run", str(bad), "--out", str(out)],
