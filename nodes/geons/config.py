@@ -10,6 +10,8 @@ import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
+_NOT_FLOAT = ("burn_noise", "reacquire_after_sets", "use_receiver_sigma")
+
 
 def _number(value: Any) -> Any:
     """Ints as floats, and numeric strings as floats (PyYAML reads ``1e-14``, without a dot, as a
@@ -22,6 +24,9 @@ def _number(value: Any) -> Any:
         except ValueError:
             return value
     return value
+
+
+BURN_NOISE_MODES = ("knowledge", "reported")
 
 
 @dataclass(frozen=True)
@@ -39,20 +44,45 @@ class GeonsConfig:
     edit_ratio: float = 9.0  # edit when residual^2 / innovation variance exceeds this ("3-sigma")
 
     # Clock process-noise variance rates (seed eqs. 6-8). Table 4's GEONS column gives none ("PNVRs
-    # were modified as necessary"), so the defaults are the truth USO's Table 4 values: a tuning choice.
+    # were modified as necessary to ensure proper tuning"): q1 and q2 are the truth USO's Table 4 noise;
+    # q3 adds to Table 4's 1e-38 what the filter's clock model leaves out (it has no aging or umbra
+    # term): the per-orbit umbra term swings the drift rate by 2·b3 (b3 = 2e-15 s/s², Table 4) over an
+    # orbit, and a random run covering that swing within one 48-h coast (T = 1.74e5 s) is
+    # (2·b3)²/T = 9.2e-35; the aging (eq. 1, b1 = 5e-9, b2 = 10 d) changes the drift rate at
+    # b1/b2² = 6.7e-21 s/s³, (b1/b2²)²·T = 7.8e-36. Total 1.0e-34 (with Table 4's q3 alone the clock
+    # bias error left its 3 sigma 10-15 % of the time after each coast).
     clock_q1_s2_per_s: float = 1.2e-22
     clock_q2_s2_per_s3: float = 1.58e-26
-    clock_q3_s2_per_s5: float = 1.0e-38
+    clock_q3_s2_per_s5: float = 1.0e-34
     # White-noise acceleration per axis, power spectral density (m^2/s^3): Q = q·[[dt³/3, dt²/2],
     # [dt²/2, dt]] per axis. A tuning value (not in the seed): 1e-11 keeps the position NEES consistent
     # through a 3.3-day Phase 2b run of the onboard models against this project's truth models (analytic
     # vs DE421 Moon dominates the mismatch near apogee); 1e-14 left it overconfident (NEES ~ 300).
     accel_noise_psd_m2_per_s3: float = 1.0e-11
-    # Maneuver acceleration knowledge 1-sigma per axis (m/s^2) used as process noise over each 10-s
-    # average; None means use the covariance carried by each AveragedAcceleration. Each average's error
-    # is taken as independent of the others': for an error constant over a burn of N averages (a
-    # direction or magnitude bias) a sigma of about bias·sqrt(N) gives the right velocity variance.
+    # Process noise of the GN&C 10-s averages during a burn (``burn_noise``):
+    # "knowledge": from the accelerometer's knowledge errors below, correlated over the burn as they
+    #   are (nodes/geons/burn_noise.py: the k-th average gets the increment of the summed error's
+    #   variance); "reported": the covariance each average carries, taken as independent from one
+    #   average to the next (its errors are not: over a long burn this is an order of magnitude
+    #   optimistic). ``maneuver_accel_sigma_m_per_s2``, if set, overrides both with a fixed 1-sigma per
+    #   axis and average, independent.
+    burn_noise: str = "knowledge"
+    # Knowledge 1-sigma (seed 000 Table 6, the GN&C team's figures with their 50 % margin): direction
+    # bias (the formation-maintenance value, the larger: the filter is not told a burn's kind), magnitude
+    # bias, scale factor, temperature term (3 ug/degC x the 0.5 degC swing of eq. 14), magnitude drift.
+    burn_direction_sigma_deg: float = 0.681
+    burn_magnitude_bias_ug: float = 1.5
+    burn_scale_factor_percent: float = 0.01625
+    burn_temperature_ug: float = 1.5
+    burn_magnitude_drift_um_s_sqrt_s: float = 22.5
     maneuver_accel_sigma_m_per_s2: float | None = None
+
+    # Re-acquisition (nodes/geons/editing.py): after this many consecutive measurement sets whose every
+    # residual-tested measurement was edited, the next such set inflates the covariance by the smallest
+    # factor that lets it pass (so no run of rejected sets exceeds this + 1). 0 disables the rule.
+    # 5 sets (2.5 min): a consistent filter edits a whole set with probability ~0.003, five in a row
+    # essentially never, while an overconfident one is caught minutes after GPS returns.
+    reacquire_after_sets: int = 5
 
     # Initial 1-sigma errors (Table 3).
     init_sigma_position_m: float = 300.0
@@ -71,6 +101,18 @@ class GeonsConfig:
             if f.name == "use_receiver_sigma":
                 if not isinstance(value, bool):
                     raise ValueError(f"geons config: field {f.name}: expected true/false, got {value!r}")
+                continue
+            if f.name == "burn_noise":
+                if value not in BURN_NOISE_MODES:
+                    raise ValueError(
+                        f"geons config: field {f.name}: expected one of {BURN_NOISE_MODES}, got {value!r}"
+                    )
+                continue
+            if f.name == "reacquire_after_sets":
+                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                    raise ValueError(
+                        f"geons config: field {f.name}: expected a whole number >= 0, got {value!r}"
+                    )
                 continue
             if value is None and f.name == "maneuver_accel_sigma_m_per_s2":
                 continue
@@ -92,7 +134,7 @@ class GeonsConfig:
         unknown = sorted(set(d) - known)
         if unknown:
             raise ValueError(f"geons config: unknown field(s) {unknown}; known fields: {sorted(known)}")
-        return cls(**{k: _number(v) for k, v in d.items()})
+        return cls(**{k: v if k in _NOT_FLOAT else _number(v) for k, v in d.items()})
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)

@@ -15,9 +15,14 @@ interval lies inside one 30-s grid cell (30 is a multiple of 10). ``apply_accele
 t_mark - 10 (cutting that cell there) and integrates exactly the 10-s interval as one RK4 step with the
 average as a constant extra acceleration; the next interval or the coast resumes from t_mark. The
 average's knowledge error, constant over the interval, enters as process noise G·Σ·Gᵀ with
-G = [dt²/2·I; dt·I]. (An output interval that is not a multiple of 10 s would split an interval in two
-steps whose noise is then taken as independent: slightly optimistic.) An average must be applied before
-the filter propagates past its interval's start (``LateAccelerationError`` otherwise).
+G = [dt²/2·I; dt·I], Σ from the accelerometer's knowledge errors correlated over the burn
+(``burn_noise``; a burn is a run of averages whose marks are 10 s apart). (An output interval that is
+not a multiple of 10 s would split an interval in two steps whose noise is then taken as independent:
+slightly optimistic.) An average must be applied before the filter propagates past its interval's start
+(``LateAccelerationError`` otherwise).
+
+Measurements: sequential scalar updates with the residual edit, and the re-acquisition rule after a run
+of rejected sets (``editing``).
 """
 
 from __future__ import annotations
@@ -28,7 +33,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from nodes.astro.constants import C_LIGHT
+from nodes.geons.burn_noise import BurnKnowledge, burn_accel_covariance
 from nodes.geons.config import GeonsConfig
+from nodes.geons.editing import RejectionRun, reacquisition_scales, scale_ud
 from nodes.geons.measurement import min_ray_height, pseudorange_model
 from nodes.geons.outputs import (
     EDIT_INVALID,
@@ -44,6 +51,7 @@ from nodes.records import AveragedAcceleration, PseudorangeSet
 from nodes.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
 
 ACCEL_AVERAGE_S = 10.0  # length of one GN&C acceleration average (seed 000, Table 1)
+_COUNTERS = ("n_steps", "n_sets", "n_used", "n_edited", "n_rejected", "n_reacquisitions")
 _T_EPS = 1e-9  # s; time comparisons tolerance (far below any step)
 
 
@@ -94,6 +102,10 @@ class GeonsFilter:
         self.n_used = 0
         self.n_edited = 0
         self.n_rejected = 0
+        self.n_reacquisitions = 0
+        self.rejections = RejectionRun(config.reacquire_after_sets)
+        self._burn_mark = -math.inf  # the last acceleration average's mark, and its index in its burn
+        self._burn_k = 0
         self._noise_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}
 
     # ----- time update -------------------------------------------------------------------------
@@ -123,10 +135,7 @@ class GeonsFilter:
                 f"already at t={self.t}; apply averages before propagating past their interval"
             )
         accel = np.asarray(avg.accel, dtype=float)
-        if self.config.maneuver_accel_sigma_m_per_s2 is None:
-            cov = np.asarray(avg.covariance, dtype=float)
-        else:
-            cov = self.config.maneuver_accel_sigma_m_per_s2**2 * np.eye(3)
+        cov = self._average_covariance(avg.t_mark, accel, np.asarray(avg.covariance, dtype=float))
         if (
             accel.shape != (3,)
             or cov.shape != (3, 3)
@@ -138,6 +147,27 @@ class GeonsFilter:
         outputs = self._advance(t_start, None, None)
         outputs += self._advance(avg.t_mark, accel, cov)
         return outputs
+
+    def _average_covariance(self, t_mark: float, accel: np.ndarray, reported: np.ndarray) -> np.ndarray:
+        """The process-noise covariance (m/s²)² of one 10-s average (``GeonsConfig.burn_noise``)."""
+        cfg = self.config
+        new_burn = t_mark - self._burn_mark > 1.5 * ACCEL_AVERAGE_S
+        self._burn_k = 1 if new_burn else self._burn_k + 1
+        self._burn_mark = t_mark
+        if cfg.maneuver_accel_sigma_m_per_s2 is not None:
+            return cfg.maneuver_accel_sigma_m_per_s2**2 * np.eye(3)
+        if cfg.burn_noise == "reported":
+            return reported
+        knowledge = BurnKnowledge(
+            cfg.burn_direction_sigma_deg,
+            cfg.burn_magnitude_bias_ug,
+            cfg.burn_scale_factor_percent,
+            cfg.burn_temperature_ug,
+            cfg.burn_magnitude_drift_um_s_sqrt_s,
+        )
+        if not np.isfinite(accel).all():
+            return np.full((3, 3), np.nan)  # reported as a bad average by the caller
+        return burn_accel_covariance(knowledge, accel, self._burn_k, ACCEL_AVERAGE_S)
 
     def _advance(
         self, t_end: float, accel: np.ndarray | None, accel_cov: np.ndarray | None, exact: bool = True
@@ -176,36 +206,42 @@ class GeonsFilter:
         self.n_steps += 1
 
     def _process_noise(self, dt: float, accel_cov: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Q over one step as (G, q) with Q = G·diag(q)·Gᵀ (UD factors of Q, zero-variance columns
-        dropped); cached per dt when there is no maneuver."""
-        if accel_cov is None and dt in self._noise_cache:
-            return self._noise_cache[dt]
-        cfg, lay = self.config, self.layout
-        Q = np.zeros((lay.n, lay.n))
-        qa = cfg.accel_noise_psd_m2_per_s3
-        blk = qa * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
-        if accel_cov is not None:  # constant acceleration error over the step: G = [dt²/2; dt]
-            g = np.array([dt**2 / 2, dt])
-            Q[:6, :6] += np.kron(np.outer(g, g), accel_cov)
-        Q[:6, :6] += np.kron(blk, np.eye(3))
-        clock = lay["clock"]
-        c2 = C_LIGHT**2  # s-based variance rates to metres-equivalent
-        Q[clock, clock] = c2 * clock_noise_covariance(
-            cfg.clock_q1_s2_per_s, cfg.clock_q2_s2_per_s3, cfg.clock_q3_s2_per_s5, dt
-        )
-        G, q = ud_factor(Q)
-        keep = q > 0.0
-        result = (np.ascontiguousarray(G[:, keep]), q[keep])
-        if accel_cov is None and len(self._noise_cache) < 16:
-            self._noise_cache[dt] = result
-        return result
+        """Q over one step as (G, q) with Q = G·diag(q)·Gᵀ: the UD factors of the white-noise and clock
+        parts (zero-variance columns dropped, cached per dt), plus, during a maneuver, one column per
+        eigenvector of the average's 3x3 covariance (a constant acceleration error over the step:
+        G = [dt²/2·v; dt·v], exact and positive semi-definite whatever the covariance's rank)."""
+        if dt not in self._noise_cache:
+            cfg, lay = self.config, self.layout
+            Q = np.zeros((lay.n, lay.n))
+            qa = cfg.accel_noise_psd_m2_per_s3
+            Q[:6, :6] = np.kron(qa * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]]), np.eye(3))
+            clock = lay["clock"]
+            c2 = C_LIGHT**2  # s-based variance rates to metres-equivalent
+            Q[clock, clock] = c2 * clock_noise_covariance(
+                cfg.clock_q1_s2_per_s, cfg.clock_q2_s2_per_s3, cfg.clock_q3_s2_per_s5, dt
+            )
+            G, q = ud_factor(Q)
+            keep = q > 0.0
+            if len(self._noise_cache) >= 16:
+                self._noise_cache.clear()
+            self._noise_cache[dt] = (np.ascontiguousarray(G[:, keep]), q[keep])
+        G, q = self._noise_cache[dt]
+        if accel_cov is None:
+            return G, q
+        lam, vec = np.linalg.eigh(0.5 * (accel_cov + accel_cov.T))
+        keep = lam > 0.0
+        cols = np.zeros((self.layout.n, int(keep.sum())))
+        cols[:3] = 0.5 * dt * dt * vec[:, keep]
+        cols[3:6] = dt * vec[:, keep]
+        return np.concatenate((G, cols), axis=1), np.concatenate((q, lam[keep]))
 
     # ----- measurement update ------------------------------------------------------------------
     def update(self, ps: PseudorangeSet) -> GeonsOutput:
         """Process one pseudorange set; the filter must stand at ps.t_tag (``process`` gets it there).
 
         Sequential scalar updates in the set's order; each measurement is first checked for a valid
-        value, then for the minimum ray height, then by the residual ratio test.
+        value, then for the minimum ray height, then by the residual ratio test. After a run of
+        ``reacquire_after_sets`` rejected sets the a-priori covariance is first inflated (``editing``).
         """
         if abs(self.t - ps.t_tag) > _T_EPS:
             raise ValueError(f"update: filter is at t={self.t}, measurement set at t_tag={ps.t_tag}")
@@ -225,6 +261,10 @@ class GeonsFilter:
         r_rx = x_prior[:3] - x_prior[3:6] * (x_prior[self.layout.blocks["clock"].start] / C_LIGHT)
         low_ray = min_ray_height(r_rx, sv_safe) < cfg.min_ray_height_m
         var = sigma**2
+        tested = valid & ~low_ray
+        if self.rejections.reacquire and tested.any():
+            self._reacquire(z[tested] - rho0[tested], H[tested], var[tested])
+        prior = (self.state, self.covariance)
         prefit, innov_var, edited = [], [], []
         for i in range(z.size):
             # Linearised about the set's a-priori state: the range curvature over one update (< 1 cm)
@@ -254,7 +294,20 @@ class GeonsFilter:
         self.n_used += n_used
         self.n_edited += n_edited
         self.n_rejected += n_rejected
-        return self.output("measurement", res, n_used, n_edited, n_rejected)
+        self.rejections.record(n_used, n_edited)
+        return self.output("measurement", res, n_used, n_edited, n_rejected, prior)
+
+    def _reacquire(self, nu: np.ndarray, H: np.ndarray, r: np.ndarray) -> None:
+        """Inflate the a-priori covariance so that this set can pass (``editing``)."""
+        lay = self.layout
+        blocks = [np.zeros(lay.n, bool) for _ in range(3)]
+        blocks[0][lay["clock"]] = True
+        blocks[1][lay["position"]] = blocks[1][lay["velocity"]] = True
+        blocks[2][:] = True
+        s = reacquisition_scales(self.U, self.d, H, nu, r, self.config.edit_ratio, blocks)
+        if np.any(s > 1.0):
+            scale_ud(self.U, self.d, s)
+            self.n_reacquisitions += 1
 
     def process(self, ps: PseudorangeSet) -> list[GeonsOutput]:
         """Propagate to exactly ps.t_tag, then update(ps): the periodic outputs on the way, then the
@@ -282,6 +335,7 @@ class GeonsFilter:
         n_used: int = 0,
         n_edited: int = 0,
         n_rejected: int = 0,
+        prior: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> GeonsOutput:
         return GeonsOutput(
             t=self.t,
@@ -293,12 +347,14 @@ class GeonsFilter:
             n_used=n_used,
             n_edited=n_edited,
             n_rejected=n_rejected,
+            prior_state=None if prior is None else prior[0],
+            prior_covariance=None if prior is None else prior[1],
         )
 
     def to_dict(self) -> dict[str, Any]:
         """Everything needed to resume bit-identically (JSON/YAML-safe: floats round-trip exactly)."""
         return {
-            "format": "navloop.geons.v1",
+            "format": "navloop.geons.v2",
             "config": self.config.to_dict(),
             "names": list(self.layout.output_names),
             "t": self.t,
@@ -306,17 +362,17 @@ class GeonsFilter:
             "U": self.U.tolist(),
             "d": self.d.tolist(),
             "next_output": None if math.isinf(self._next_output) else self._next_output,
-            "counters": {
-                k: getattr(self, k) for k in ("n_steps", "n_sets", "n_used", "n_edited", "n_rejected")
-            },
+            "counters": {k: getattr(self, k) for k in _COUNTERS},
+            "rejection_run": [self.rejections.length, self.rejections.longest],
+            "burn": [None if math.isinf(self._burn_mark) else self._burn_mark, self._burn_k],
         }
 
     @classmethod
     def from_dict(cls, data: dict[str, Any], dynamics: Dynamics, layout: StateLayout = NAV9) -> GeonsFilter:
         """Rebuild a filter saved by ``to_dict`` (the dynamics object is supplied again by the caller)."""
-        if data.get("format") != "navloop.geons.v1":
+        if data.get("format") != "navloop.geons.v2":
             raise ValueError(
-                f"geons checkpoint: field format: expected 'navloop.geons.v1', got {data.get('format')!r}"
+                f"geons checkpoint: field format: expected 'navloop.geons.v2', got {data.get('format')!r}"
             )
         if tuple(data["names"]) != layout.output_names:
             raise ValueError(f"geons checkpoint: field names: {data['names']} do not match the layout")
@@ -328,4 +384,7 @@ class GeonsFilter:
         self._next_output = math.inf if data["next_output"] is None else float(data["next_output"])
         for k, v in data["counters"].items():
             setattr(self, k, int(v))
+        self.rejections.length, self.rejections.longest = (int(v) for v in data["rejection_run"])
+        mark, self._burn_k = data["burn"]
+        self._burn_mark = -math.inf if mark is None else float(mark)
         return self

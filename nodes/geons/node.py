@@ -82,7 +82,14 @@ class GeonsNode(SimNode):
             self.publish(GEONS_RESIDUALS.name, self.codec.residuals(out.t, out.residuals))
             if out.n_edited or out.n_rejected:
                 f = self.filter
-                values = {"sets": f.n_sets, "used": f.n_used, "edited": f.n_edited, "rejected": f.n_rejected}
+                values = {
+                    "sets": f.n_sets,
+                    "used": f.n_used,
+                    "edited": f.n_edited,
+                    "rejected": f.n_rejected,
+                    "rejected_sets_in_a_row": f.rejections.length,
+                    "reacquisitions": f.n_reacquisitions,
+                }
                 self.diagnostics(out.t, 1 if out.n_edited else 0, "measurements edited", values)
 
 

@@ -103,8 +103,9 @@ def _phase2b_sets(n_ep, t0=0.0, nu=-60.0, seed=2):
 
 def test_matches_full_covariance_joseph_oracle_through_coast_and_maneuver():
     """Same data through GeonsFilter (UD) and a Joseph-form full-P EKF: state and covariance agree,
-    through updates, a 10-s-average maneuver and a coast."""
-    cfg = GeonsConfig(output_interval_s=0)
+    through updates, a 10-s-average maneuver and a coast (the averages' own covariance as process noise:
+    the oracle's model)."""
+    cfg = GeonsConfig(output_interval_s=0, burn_noise="reported")
     _, sets = _phase2b_sets(40)
     x0, P0 = perturbed_initial_state(_truth9(-60.0), cfg, component_rng(3, "mms1", "geons_init"))
     f = GeonsFilter(cfg, DYN, x0, P0, 0.0)
@@ -230,8 +231,9 @@ def test_checkpoint_restart_is_bit_identical():
 
 def test_maneuver_averages_integrate_as_known_accelerations():
     """Six 10-s averages of a constant 1 mm/s^2 burn: the filter's velocity change matches a fine-step
-    reference integration, the velocity variance grows by Σ·(60 s)², and a late average is refused."""
-    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=0.0)
+    reference integration, the velocity variance grows by Σ·(60 s)² with each average's own covariance
+    as its noise (``burn_noise: reported``), and a late average is refused."""
+    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=0.0, burn_noise="reported")
     x9 = _truth9(-60.0)
     P0 = 1e-8 * initial_covariance(cfg)  # small, so that the burn's own noise dominates the change
     a = np.array([0.0, 1e-3, 0.0])
