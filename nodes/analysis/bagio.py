@@ -1,7 +1,7 @@
 """Read a navloop bag into numpy time series, one set per spacecraft, through ``msgs_py``.
 
 Only the topics the analysis needs are decoded (truth/odom, truth/clock, truth/thrust, gps/pseudoranges,
-gnc/accel, geons/state). Times are model seconds since the scenario epoch (GPS scale), vectors EME2000, SI.
+gnc/accel, geons/state, geons/residuals). Times are model seconds since the scenario epoch (GPS scale), vectors EME2000, SI.
 The scenario epoch and the resolved scenario come from ``metadata.yaml``'s ``custom_data``
 (``navloop.epoch``: ISO text on the GPS scale; ``navloop.scenario``: the scenario as YAML text).
 """
@@ -30,6 +30,7 @@ _WANTED = {
     contract.PSEUDORANGES.name: "meas_t",
     contract.GNC_ACCEL.name: "accel_t",
     contract.GEONS_STATE.name: "est_t",
+    contract.GEONS_RESIDUALS.name: "res_t",
 }
 
 
@@ -58,6 +59,11 @@ class SpacecraftSeries:
     est_cov: np.ndarray  # (p, 9, 9)
     n_used: np.ndarray  # (p,)
     n_edited: np.ndarray  # (p,)
+    # geons/residuals, one row per processed pseudorange (a set's rows share its time, in its order)
+    res_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) the set's time
+    res_prefit: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) m, sequential innovation
+    res_sigma: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) m, its predicted 1-sigma
+    res_edited: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # (w,) edit code
 
 
 @dataclass
@@ -110,6 +116,7 @@ _GROUPS = (
     ("meas_t", "n_sv"),
     ("accel_t", "accel"),
     ("est_t", "est_state", "est_cov", "n_used", "n_edited"),
+    ("res_t", "res_prefit", "res_sigma", "res_edited"),
 )
 
 
@@ -135,6 +142,7 @@ class _Collector:
         self.accel: list[tuple[float, np.ndarray]] = []
         self.meas: list[tuple[float, int]] = []
         self.est: list[Estimate] = []
+        self.res: list[tuple[float, np.ndarray]] = []
         self.sinks = {
             contract.TRUTH_ODOM.name: lambda d: self.odom.append(codec.from_odometry(d)),
             contract.TRUTH_CLOCK.name: lambda d: self.clock.append(codec.from_truth_clock(d)),
@@ -142,6 +150,7 @@ class _Collector:
             contract.PSEUDORANGES.name: lambda d: self.meas.append(_n_points(codec.from_pseudoranges(d))),
             contract.GNC_ACCEL.name: lambda d: self.accel.append(_accel(codec.from_gnc_accel(d))),
             contract.GEONS_STATE.name: lambda d: self.est.append(codec.from_geons_state(d)),
+            contract.GEONS_RESIDUALS.name: lambda d: self.res.append(codec.from_residuals(d)),
         }
 
     def arrays(self) -> dict[str, np.ndarray]:
@@ -166,7 +175,20 @@ class _Collector:
             "est_cov": np.array([e.covariance for e in est]).reshape(-1, N_STATE, N_STATE),
             "n_used": np.array([e.n_used for e in est], int),
             "n_edited": np.array([e.n_edited for e in est], int),
+            **residual_arrays(self.res),
         }
+
+
+def residual_arrays(sets: list[tuple[float, np.ndarray]]) -> dict[str, np.ndarray]:
+    """The SpacecraftSeries residual fields from (time, RESIDUAL_DTYPE rows) per measurement set."""
+    rows = [r for _, r in sets]
+    cat = np.concatenate(rows) if rows else None
+    return {
+        "res_t": np.repeat([t for t, _ in sets], [len(r) for r in rows]).astype(float),
+        "res_prefit": np.zeros(0) if cat is None else cat["prefit"].astype(float),
+        "res_sigma": np.zeros(0) if cat is None else cat["innovation_sigma"].astype(float),
+        "res_edited": np.zeros(0, int) if cat is None else cat["edited"].astype(int),
+    }
 
 
 def _n_points(pset: PseudorangeSet) -> tuple[float, int]:

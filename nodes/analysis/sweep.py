@@ -6,7 +6,7 @@ Sweep file (YAML)::
     base: ../phase2b_30km_mms1.yaml    # the base scenario, relative to the sweep file
     seed: 1                            # --seed of every case (default: each case scenario's own)
     spacecraft: mms1                   # whose maxima the summary and bar charts show (default: first)
-    settle_h: 1.0                      # analyze --settle-h: initial convergence left out (default 0)
+    settle_h: 1.0                      # analyze --settle-h (default: the scenario's analysis.settle_s)
     cases:
       - name: baseline                 # unique; the case directory is this name made file-safe
         set: {}                        # dotted path -> value, merged into the base scenario
@@ -73,7 +73,7 @@ class Sweep:
     cases: list[Case]
     seed: int | None = None
     spacecraft: str | None = None
-    settle_h: float = 0.0
+    settle_h: float | None = None  # None: the case scenario's analysis.settle_s
 
 
 @dataclass
@@ -117,8 +117,10 @@ def load_sweep(path: str | Path) -> Sweep:
     seed = spec.get("seed")
     if seed is not None and (not isinstance(seed, int) or isinstance(seed, bool) or seed < 0):
         raise fail("seed", f"{seed!r}: must be an integer >= 0")
-    settle = spec.get("settle_h", 0.0)
-    if isinstance(settle, bool) or not isinstance(settle, int | float) or not settle >= 0:
+    settle = spec.get("settle_h")
+    if settle is not None and (
+        isinstance(settle, bool) or not isinstance(settle, int | float) or not settle >= 0
+    ):
         raise fail("settle_h", f"{settle!r}: must be a number of hours >= 0")
     cases_spec = spec.get("cases")
     if not isinstance(cases_spec, list) or not cases_spec:
@@ -144,7 +146,8 @@ def load_sweep(path: str | Path) -> Sweep:
             raise fail(f"cases[{i}] ({case.name}).set", exc.args[0]) from None
         cases.append(case)
     name = spec.get("name") or path.stem
-    return Sweep(path, str(name), base_path, base, cases, seed, spec.get("spacecraft"), float(settle))
+    settle = None if settle is None else float(settle)
+    return Sweep(path, str(name), base_path, base, cases, seed, spec.get("spacecraft"), settle)
 
 
 def set_path(mapping: dict[str, Any], dotted: str, value: Any) -> None:
@@ -331,7 +334,9 @@ class Runner:
     def _analyse(self, bag: Path, cdir: Path, env: dict[str, str]) -> str | None:
         """``navloop analyze`` of the case's bag; None, or what went wrong."""
         out = cdir / "analysis"
-        cmd = [*_ANALYZE, str(bag), "--out", str(out), "--jobs", "1", "--settle-h", str(self.sweep.settle_h)]
+        cmd = [*_ANALYZE, str(bag), "--out", str(out), "--jobs", "1"]
+        if self.sweep.settle_h is not None:
+            cmd += ["--settle-h", str(self.sweep.settle_h)]
         code = self._spawn(cmd, cdir / "analyze.log", env)
         if code != 0 or not (out / "report.json").exists():
             return f"analyze exit {code}; see {cdir / 'analyze.log'}"

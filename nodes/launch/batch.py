@@ -28,6 +28,37 @@ class BatchRun:
     averages: list[AveragedAcceleration]
     outputs: list[GeonsOutput]
     seconds: dict[str, float] = field(default_factory=dict)  # model -> compute time
+    truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the truth steps (model s)
+    truth: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # EME2000 m, m/s at truth_t
+    clock: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # true clock at truth_t
+
+    def series(self, name: str):
+        """The run as the analysis reads it from a bag (``nodes.analysis.bagio.SpacecraftSeries``): the
+        same estimates, residuals and truth, so its statistics are the report's."""
+        from nodes.analysis.bagio import SpacecraftSeries, residual_arrays
+
+        meas = [o for o in self.outputs if o.kind == "measurement"]
+        accel_t = np.array([a.t_mark for a in self.averages], float)
+        return SpacecraftSeries(
+            name=name,
+            truth_t=self.truth_t,
+            truth_r=self.truth[:, :3],
+            truth_v=self.truth[:, 3:],
+            clock_t=self.truth_t,
+            clock=self.clock,
+            thrust_t=np.zeros(0),
+            thrust=np.zeros((0, 3)),
+            meas_t=np.array([p.t_tag for p in self.pseudoranges], float),
+            n_sv=np.array([len(p.points) for p in self.pseudoranges], int),
+            accel_t=accel_t,
+            accel=np.array([a.accel for a in self.averages], float).reshape(-1, 3),
+            est_t=np.array([o.t for o in self.outputs], float),
+            est_state=np.array([o.state for o in self.outputs]).reshape(len(self.outputs), -1),
+            est_cov=np.array([o.covariance for o in self.outputs]).reshape(len(self.outputs), 9, 9),
+            n_used=np.array([o.n_used for o in self.outputs], int),
+            n_edited=np.array([o.n_edited for o in self.outputs], int),
+            **residual_arrays([(o.t, o.residuals) for o in meas]),
+        )
 
 
 def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
@@ -72,4 +103,4 @@ def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
             outputs += flt.process(psets[k])
     outputs += flt.propagate_to(scenario.duration_s)
     clock["geons"] = time.perf_counter() - t0
-    return BatchRun(psets, averages, outputs, clock)
+    return BatchRun(psets, averages, outputs, clock, steps, states, clocks)

@@ -174,9 +174,10 @@ def test_interrupted_sweep_stops_its_runs_and_resumes(tmp_path) -> None:
 
 @pytest.mark.ros
 def test_two_case_sweep_with_the_real_launcher(tmp_path) -> None:
-    """``navloop run`` for real on 20 minutes of the MMS1 scenario (burns removed), two cases in parallel."""
-    base = yaml.safe_load((REPO / "scenarios" / "phase2b_30km_mms1.yaml").read_text())
-    base.update(name="short", duration_s=1200.0)
+    """``navloop run`` for real on 20 minutes of the Phase 2a scenario from perigee (burns removed, the
+    whole run judged), two cases in parallel."""
+    base = yaml.safe_load((REPO / "scenarios" / "phase2a_apogee_raising.yaml").read_text())
+    base.update(name="short", duration_s=1200.0, analysis={"settle_s": 0.0})
     for sc in base["spacecraft"]:
         sc.pop("burns", None)
     (tmp_path / "base.yaml").write_text(yaml.safe_dump(base, sort_keys=False))
