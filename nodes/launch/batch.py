@@ -12,14 +12,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from nodes.geons.node import build_filter
-from nodes.geons.outputs import GeonsOutput
-from nodes.gnc_averager.accelerometer import AccelerometerErrorModel
-from nodes.gnc_averager.averager import GncAverager
-from nodes.navigator.node import MEASUREMENT_INTERVAL_S, build_receiver
-from nodes.records import AveragedAcceleration, PseudorangeSet
+from msgs_py.records import AveragedAcceleration, PseudorangeSet
 from nodes.rng import component_rng
-from nodes.truth_world.world import TruthWorld
+from nodes.roles.geons.node import build_filter
+from nodes.roles.geons.outputs import GeonsOutput
+from nodes.roles.gnc_averager.accelerometer import AccelerometerErrorModel
+from nodes.roles.gnc_averager.averager import GncAverager
+from nodes.roles.navigator.node import MEASUREMENT_INTERVAL_S, build_receiver
+from nodes.roles.truth_world.world import TruthWorld
 
 
 @dataclass
@@ -28,36 +28,39 @@ class BatchRun:
     averages: list[AveragedAcceleration]
     outputs: list[GeonsOutput]
     seconds: dict[str, float] = field(default_factory=dict)  # model -> compute time
-    truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # the truth steps (model s)
-    truth: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # EME2000 m, m/s at truth_t
-    clock: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # true clock at truth_t
+    truth_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (n,) the truth steps, model s
+    truth_states: np.ndarray = field(default_factory=lambda: np.zeros((0, 6)))  # (n, 6) EME2000 m, m/s
+    truth_clock: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))  # (n, 3) s, s/s, s/s^2
+    thrust: list[np.ndarray | None] = field(default_factory=list)  # mean over the step ending at t, m/s^2
 
     def series(self, name: str):
-        """The run as the analysis reads it from a bag (``nodes.analysis.bagio.SpacecraftSeries``): the
-        same estimates, residuals and truth, so its statistics are the report's."""
+        """The run as the analysis reads it from the bag the emulator would record
+        (``nodes.analysis.bagio.SpacecraftSeries``): truth at every step, thrust only while a burn is on,
+        the estimates with their covariance symmetric from its upper triangle (as geons/state carries
+        it), and the residuals of every measurement set (geons/residuals)."""
         from nodes.analysis.bagio import SpacecraftSeries, residual_arrays
 
-        meas = [o for o in self.outputs if o.kind == "measurement"]
-        accel_t = np.array([a.t_mark for a in self.averages], float)
+        burning = [k for k, a in enumerate(self.thrust) if a is not None]
+        upper = np.triu(np.array([o.covariance for o in self.outputs]).reshape(-1, 9, 9))
         return SpacecraftSeries(
             name=name,
             truth_t=self.truth_t,
-            truth_r=self.truth[:, :3],
-            truth_v=self.truth[:, 3:],
+            truth_r=self.truth_states[:, :3],
+            truth_v=self.truth_states[:, 3:],
             clock_t=self.truth_t,
-            clock=self.clock,
-            thrust_t=np.zeros(0),
-            thrust=np.zeros((0, 3)),
+            clock=self.truth_clock,
+            thrust_t=self.truth_t[burning],
+            thrust=np.array([self.thrust[k] for k in burning]).reshape(-1, 3),
             meas_t=np.array([p.t_tag for p in self.pseudoranges], float),
             n_sv=np.array([len(p.points) for p in self.pseudoranges], int),
-            accel_t=accel_t,
-            accel=np.array([a.accel for a in self.averages], float).reshape(-1, 3),
+            accel_t=np.array([a.t_mark for a in self.averages], float),
+            accel=np.array([a.accel for a in self.averages]).reshape(-1, 3),
             est_t=np.array([o.t for o in self.outputs], float),
-            est_state=np.array([o.state for o in self.outputs]).reshape(len(self.outputs), -1),
-            est_cov=np.array([o.covariance for o in self.outputs]).reshape(len(self.outputs), 9, 9),
+            est_state=np.array([o.state for o in self.outputs]).reshape(-1, 9),
+            est_cov=upper + np.triu(upper, 1).transpose(0, 2, 1),
             n_used=np.array([o.n_used for o in self.outputs], int),
             n_edited=np.array([o.n_edited for o in self.outputs], int),
-            **residual_arrays([(o.t, o.residuals) for o in meas]),
+            **residual_arrays([(o.t, o.residuals) for o in self.outputs if o.kind == "measurement"]),
         )
 
 
@@ -103,4 +106,4 @@ def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
             outputs += flt.process(psets[k])
     outputs += flt.propagate_to(scenario.duration_s)
     clock["geons"] = time.perf_counter() - t0
-    return BatchRun(psets, averages, outputs, clock, steps, states, clocks)
+    return BatchRun(psets, averages, outputs, clock, steps, states, clocks, thrust)
