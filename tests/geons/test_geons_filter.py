@@ -67,8 +67,9 @@ def test_converges_from_table3_errors_on_a_perigee_pass():
 def test_nees_and_nis_consistent_over_monte_carlo():
     """Matched models (truth from the filter's own dynamics, clock model and process noise): the
     average NEES over 20 runs lies in its 95 % chi-square band at >= 90 % of the epochs, and the
-    innovations' NIS averages within the 95 % band of its chi-square (the innovation sequence is white)."""
-    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=1e-9)
+    innovations' NIS averages within the 95 % band of its chi-square (the innovation sequence is white).
+    Without underweighting, which trades this optimality for robustness (conservative by design)."""
+    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=1e-9, underweight_beta=0.0)
     Q = process_noise(cfg, 30.0)
     runs, n_ep = 20, 60
     nees = np.zeros((runs, n_ep + 1))
@@ -105,7 +106,7 @@ def test_matches_full_covariance_joseph_oracle_through_coast_and_maneuver():
     """Same data through GeonsFilter (UD) and a Joseph-form full-P EKF: state and covariance agree,
     through updates, a 10-s-average maneuver and a coast (the averages' own covariance as process noise:
     the oracle's model)."""
-    cfg = GeonsConfig(output_interval_s=0, burn_noise="reported")
+    cfg = GeonsConfig(output_interval_s=0, burn_noise="reported", underweight_beta=0.0)
     _, sets = _phase2b_sets(40)
     x0, P0 = perturbed_initial_state(_truth9(-60.0), cfg, component_rng(3, "mms1", "geons_init"))
     f = GeonsFilter(cfg, DYN, x0, P0, 0.0)
@@ -145,8 +146,8 @@ def test_clock_propagation_matches_eq4_and_eq6_in_closed_form():
 
 def test_stays_positive_definite_through_coast_then_dense_updates():
     """The Phase 2b pattern: 2.5 days without measurements, then dense updates; D stays > 0 and P
-    agrees with the full-covariance oracle."""
-    cfg = GeonsConfig(output_interval_s=0)
+    agrees with the full-covariance oracle (the optimal update: no underweighting)."""
+    cfg = GeonsConfig(output_interval_s=0, underweight_beta=0.0)
     t0 = 2.5 * 86400.0
     tr = truth_arc(_truth9(-60.0) * TO_INTERNAL, t0, 30, 30.0, DYN)
     sets = measurement_sets(tr, t0, 30.0, DYN, component_rng(5, "mms1", "test_gps"), 10.0)

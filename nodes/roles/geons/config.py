@@ -83,6 +83,13 @@ class GeonsConfig:
     # 5 sets (2.5 min): a consistent filter edits a whole set with probability ~0.003, five in a row
     # essentially never, while an overconfident one is caught minutes after GPS returns.
     reacquire_after_sets: int = 5
+    # Measurement underweighting (nodes/roles/geons/editing.py): when a pseudorange's a-priori variance
+    # h·P·hᵀ exceeds underweight_ratio·r, its update uses the variance r + underweight_beta·h·P·hᵀ (the
+    # edit test keeps h·P·hᵀ + r). 0.5: with a mistuned filter (Phase 2a, Table 6 errors, the averages'
+    # own sigma as burn noise) single-SV updates after the coast no longer double the error (time-mean
+    # NEES 3440 -> 16, NIS 33 -> 0.3), and the consistent runs do not change (NEES 1.02 -> 0.96).
+    underweight_beta: float = 0.5
+    underweight_ratio: float = 1.0
 
     # Initial 1-sigma errors (Table 3).
     init_sigma_position_m: float = 300.0

@@ -1,4 +1,4 @@
-"""Measurement editing and the re-acquisition rule of the onboard filter.
+"""Measurement editing, underweighting and the re-acquisition rule of the onboard filter.
 
 Editing (the GSFC residual edit; NASA/TP-2018-219822, *Navigation Filter Best Practices*, measurement
 editing): a measurement is rejected when its residual squared exceeds ``edit_ratio`` times its full
@@ -8,14 +8,22 @@ than assumed, mistuned process noise), good measurements fail it, nothing correc
 grows further against its covariance and every later measurement fails too: the filter edits itself out
 while data arrive (#12 measured 791 consecutive rejected sets after one 50-h coast).
 
-Re-acquisition (the Best Practices' remedy: detect a run of rejections and inflate the covariance rather
-than coast on). After ``reacquire_after_sets`` consecutive measurement sets in which every measurement
-that reached the residual test failed it, the a-priori covariance of the next such set is taken as too
-small. It is scaled, P -> S·P·S with S = diag(sqrt(lambda)) on one block of states and 1 elsewhere (the
-correlation coefficients are kept), by the smallest lambda >= 1 with which
+The per-measurement edit has a second failure mode: an overconfident filter keeps the measurements that
+agree with its wrong state and edits the others, set after set (measured with a clock 100x noisier than
+the filter's model: 2-3 of 5 SVs edited at every set of a perigee pass, the error 350 m against a 30-m
+sigma). So each set is also tested as a whole against its a-priori covariance: its residuals nu, taken
+jointly, must pass the chi-square gate of the edit ratio's tail probability (nuᵀ·S⁻¹·nu, S = H·P·Hᵀ + R,
+against the chi2_m quantile), with its single worst measurement left out when it has three or more (one
+outlier is the residual edit's business, not a sign of a wrong prior).
 
-- the set, taken jointly, passes the chi-square gate of the edit ratio's tail probability
-  (residuals nu, S_nu = H·P·Hᵀ + R, nuᵀ·S_nu⁻¹·nu <= chi2_m quantile), and
+A set is *rejected* when it fails that test or when every measurement that reached the residual test
+failed it. Re-acquisition (the Best Practices' remedy: detect a run of rejections and inflate the
+covariance rather than coast on): after ``reacquire_after_sets`` consecutive rejected sets, the a-priori
+covariance of the next set with tested measurements is taken as too small. It is scaled, P -> S·P·S
+with S = diag(sqrt(lambda)) on one block of states and 1 elsewhere (the correlation coefficients are
+kept), by the smallest lambda >= 1 with which
+
+- the set (without its worst measurement, as above) passes the joint gate, and
 - at least one of its measurements passes its own edit test,
 
 so the run of rejected sets ends there. The block is the one among the clock, the orbit (position and
@@ -25,6 +33,15 @@ after a long coast) would throw away the orbit knowledge, and single-SV updates 
 orbit along the clock-position combination a pseudorange cannot see (measured: 8 km -> 91 km in one
 update with a 1000x mistuned clock). With one measurement the data cannot tell the blocks apart and the
 smaller block wins; with several, a common residual (clock) and differing ones (orbit) choose.
+
+Underweighting (Lear's, flown in the Space Shuttle's navigation; Zanetti, DeMars and Bishop,
+"Underweighting nonlinear measurements", JGCD 2010): when a measurement's a-priori variance h·P·hᵀ
+dominates its noise r, one update makes a large correction in the direction the prior's correlations
+dictate. After a long coast those correlations are the least trustworthy part of the filter, and one
+pseudorange cannot tell a clock error from a position error along its line of sight: measured, one
+3-sigma single-SV residual after Phase 2a's coast (with the averages' own sigma as burn noise) moved the
+error from 5.8 to 11.6 km. The update therefore uses the variance r + beta·h·P·hᵀ when h·P·hᵀ > ratio·r
+(a smaller gain, a covariance that shrinks less), while the edit test keeps the true h·P·hᵀ + r.
 """
 
 from __future__ import annotations
@@ -49,6 +66,19 @@ def set_gate(edit_ratio: float, m: int) -> float:
 def joint_nis(nu: np.ndarray, hph: np.ndarray, r: np.ndarray) -> float:
     """nuᵀ·(HPHᵀ + diag(r))⁻¹·nu for a set's residuals nu (m,), HPHᵀ (m, m), variances r (m,)."""
     return float(nu @ np.linalg.solve(hph + np.diag(r), nu))
+
+
+def consistent_subset(
+    nu: np.ndarray, hph: np.ndarray, r: np.ndarray, edit_ratio: float
+) -> tuple[bool, np.ndarray]:
+    """Does the set, taken jointly, pass the gate against its a-priori covariance (module docstring)?
+    Returns that and the mask of the measurements tested (all but the worst normalised residual when
+    there are three or more)."""
+    keep = np.ones(nu.size, bool)
+    if nu.size >= 3:
+        keep[np.argmax(nu**2 / (np.diag(hph) + r))] = False
+    sub = np.ix_(keep, keep)
+    return joint_nis(nu[keep], hph[sub], r[keep]) <= set_gate(edit_ratio, int(keep.sum())), keep
 
 
 def _scale_to_pass(hph_of, nu: np.ndarray, r: np.ndarray, edit_ratio: float) -> float:
@@ -113,8 +143,15 @@ def scale_ud(U: np.ndarray, d: np.ndarray, s: np.ndarray) -> None:
     d *= s
 
 
+def underweighted_variance(r: float, hph: float, beta: float, ratio: float) -> float:
+    """The measurement variance an update uses: r + beta·h·P·hᵀ when the a-priori variance h·P·hᵀ
+    exceeds ``ratio``·r, else r (underweighting; module docstring). The edit test keeps the true
+    innovation variance h·P·hᵀ + r."""
+    return r + beta * hph if beta > 0.0 and hph > ratio * r else r
+
+
 class RejectionRun:
-    """Counts consecutive measurement sets whose every tested measurement was residual-edited."""
+    """Counts consecutive rejected measurement sets (module docstring)."""
 
     def __init__(self, reacquire_after_sets: int) -> None:
         self.limit = int(reacquire_after_sets)
@@ -126,10 +163,13 @@ class RejectionRun:
         """True when the next set with residual-tested measurements must re-acquire (limit 0: never)."""
         return self.limit > 0 and self.length >= self.limit
 
-    def record(self, n_used: int, n_edited: int) -> None:
-        """One processed set: ``n_used`` accepted, ``n_edited`` residual edits (others do not count)."""
-        if n_used:
-            self.length = 0
-        elif n_edited:
+    def record(self, rejected: bool | None) -> None:
+        """One processed set: rejected or not; None for a set without residual-tested measurements
+        (below the ray-height mask, invalid), which neither extends nor ends a run."""
+        if rejected is None:
+            return
+        if rejected:
             self.length += 1
             self.longest = max(self.longest, self.length)
+        else:
+            self.length = 0

@@ -36,7 +36,13 @@ from msgs_py.records import AveragedAcceleration, PseudorangeSet
 from nodes.astro.constants import C_LIGHT
 from nodes.roles.geons.burn_noise import BurnKnowledge, burn_accel_covariance
 from nodes.roles.geons.config import GeonsConfig
-from nodes.roles.geons.editing import RejectionRun, reacquisition_scales, scale_ud
+from nodes.roles.geons.editing import (
+    RejectionRun,
+    consistent_subset,
+    reacquisition_scales,
+    scale_ud,
+    underweighted_variance,
+)
 from nodes.roles.geons.measurement import min_ray_height, pseudorange_model
 from nodes.roles.geons.outputs import (
     EDIT_INVALID,
@@ -262,8 +268,9 @@ class GeonsFilter:
         low_ray = min_ray_height(r_rx, sv_safe) < cfg.min_ray_height_m
         var = sigma**2
         tested = valid & ~low_ray
-        if self.rejections.reacquire and tested.any():
-            self._reacquire(z[tested] - rho0[tested], H[tested], var[tested])
+        consistent = (
+            self._test_set(z[tested] - rho0[tested], H[tested], var[tested]) if tested.any() else None
+        )
         prior = (self.state, self.covariance)
         prefit, innov_var, edited = [], [], []
         for i in range(z.size):
@@ -281,7 +288,10 @@ class GeonsFilter:
             elif resid * resid > cfg.edit_ratio * s:
                 edited.append(EDIT_RESIDUAL)
             else:
-                gain, _ = bierman_update(self.U, self.d, H[i], var[i], f)
+                r_eff = underweighted_variance(
+                    var[i], s - var[i], cfg.underweight_beta, cfg.underweight_ratio
+                )
+                gain, _ = bierman_update(self.U, self.d, H[i], r_eff, f)
                 self.x += gain * resid
                 edited.append(EDIT_NONE)
         res["prefit"], res["innovation_sigma"], res["edited"] = prefit, np.sqrt(innov_var), edited
@@ -294,20 +304,27 @@ class GeonsFilter:
         self.n_used += n_used
         self.n_edited += n_edited
         self.n_rejected += n_rejected
-        self.rejections.record(n_used, n_edited)
+        all_edited = n_used == 0 and n_edited > 0
+        self.rejections.record(None if consistent is None else all_edited or not consistent)
         return self.output("measurement", res, n_used, n_edited, n_rejected, prior)
 
-    def _reacquire(self, nu: np.ndarray, H: np.ndarray, r: np.ndarray) -> None:
-        """Inflate the a-priori covariance so that this set can pass (``editing``)."""
+    def _test_set(self, nu: np.ndarray, H: np.ndarray, r: np.ndarray) -> bool:
+        """The set's joint test against the a-priori covariance, and the re-acquisition after a run of
+        rejected sets (``editing``): True if the set (now) passes."""
+        F = self.U.T @ H.T  # (n, m): H·P·Hᵀ = Fᵀ·D·F
+        consistent, keep = consistent_subset(nu, F.T @ (self.d[:, None] * F), r, self.config.edit_ratio)
+        if not self.rejections.reacquire:
+            return consistent
         lay = self.layout
         blocks = [np.zeros(lay.n, bool) for _ in range(3)]
         blocks[0][lay["clock"]] = True
         blocks[1][lay["position"]] = blocks[1][lay["velocity"]] = True
         blocks[2][:] = True
-        s = reacquisition_scales(self.U, self.d, H, nu, r, self.config.edit_ratio, blocks)
+        s = reacquisition_scales(self.U, self.d, H[keep], nu[keep], r[keep], self.config.edit_ratio, blocks)
         if np.any(s > 1.0):
             scale_ud(self.U, self.d, s)
             self.n_reacquisitions += 1
+        return True
 
     def process(self, ps: PseudorangeSet) -> list[GeonsOutput]:
         """Propagate to exactly ps.t_tag, then update(ps): the periodic outputs on the way, then the
