@@ -9,8 +9,9 @@
   h·P·hᵀ + r: chi-square with 1 degree of freedom (mean 1, 95 % below 3.84) for a consistent filter.
 - Edits: measurements used, residual-edited, below the ray-height mask, invalid (geons/residuals codes).
 - Rejected sets: a set is rejected when none of its measurements was used and at least one failed the
-  residual test; the longest run of consecutive rejected sets is what the filter's re-acquisition rule
-  bounds (``geons.reacquire_after_sets`` + 1).
+  residual test; the filter's re-acquisition rule bounds the longest run of consecutive rejected sets by
+  ``geons.reacquire_after_sets`` (the filter also counts sets failing its joint test, which the
+  recorded residuals cannot show, so its runs are the longer ones).
 
 Estimates and residuals before ``settle_s`` are left out, like the verdicts.
 """

@@ -14,7 +14,7 @@ of ``navloop analyze``:
   freedom) and the percent of time below its 95 % point;
 - ``NIS``: mean normalised innovation squared of the residual-tested pseudoranges (1 if consistent);
 - ``run``: the longest run of consecutive rejected measurement sets (criterion: at most the
-  re-acquisition rule's bound, ``geons.reacquire_after_sets`` + 1);
+  re-acquisition rule's bound, ``geons.reacquire_after_sets``);
 - per case, ``ANEES``: the position NEES averaged over the M seeds at the estimate times they share,
   percent of time inside the two-sided 95 % bounds of chi-square(3M)/M and below the upper one
   (criterion: below the upper bound >= 95 % of the time; a filter below the lower one is conservative).
@@ -63,7 +63,7 @@ def row(sweep, result) -> dict:
         "nees_pct_below_95": f["nees"]["position"]["pct_below_95"],
         "nis_mean": f["nis"]["mean"],
         "longest_rejected_run": f["rejected_sets"]["longest_run"],
-        "run_limit": reacquire + 1 if reacquire else None,
+        "run_limit": reacquire or None,
         "settle_h": report["settle_h"],
         "cpu_s": result.cpu_s,
     }

@@ -52,7 +52,7 @@ def _assert_consistent(scenario, run, series, e) -> dict:
     stats = filter_summary(e, series, scenario.settle_s)
     assert _updates_leaving_prior_3_sigma(run, series, scenario.settle_s) == []
     assert stats["nees"]["position"]["pct_below_95"] >= 95.0, stats["nees"]
-    limit = scenario.model_params("mms1", "geons").reacquire_after_sets + 1
+    limit = scenario.model_params("mms1", "geons").reacquire_after_sets
     assert stats["rejected_sets"]["longest_run"] <= limit, stats["rejected_sets"]
     return stats
 

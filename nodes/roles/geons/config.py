@@ -77,11 +77,12 @@ class GeonsConfig:
     burn_magnitude_drift_um_s_sqrt_s: float = 22.5
     maneuver_accel_sigma_m_per_s2: float | None = None
 
-    # Re-acquisition (nodes/roles/geons/editing.py): after this many consecutive measurement sets whose every
-    # residual-tested measurement was edited, the next such set inflates the covariance by the smallest
-    # factor that lets it pass (so no run of rejected sets exceeds this + 1). 0 disables the rule.
-    # 5 sets (2.5 min): a consistent filter edits a whole set with probability ~0.003, five in a row
-    # essentially never, while an overconfident one is caught minutes after GPS returns.
+    # Re-acquisition (nodes/roles/geons/editing.py): after this many consecutive rejected measurement
+    # sets (every residual-tested measurement edited, or the set failing its joint test against the
+    # a-priori covariance), the next set inflates the covariance by the smallest factor that lets it pass,
+    # so no run of rejected sets is longer than this. 0 disables the rule. 5 sets (2.5 min): a
+    # consistent filter rejects a set with probability ~0.003, five in a row essentially never, while an
+    # overconfident one is caught minutes after GPS returns.
     reacquire_after_sets: int = 5
     # Measurement underweighting (nodes/roles/geons/editing.py): when a pseudorange's a-priori variance
     # h·P·hᵀ exceeds underweight_ratio·r, its update uses the variance r + underweight_beta·h·P·hᵀ (the

@@ -21,8 +21,9 @@ not a multiple of 10 s would split an interval in two steps whose noise is then 
 slightly optimistic.) An average must be applied before the filter propagates past its interval's start
 (``LateAccelerationError`` otherwise).
 
-Measurements: sequential scalar updates with the residual edit, and the re-acquisition rule after a run
-of rejected sets (``editing``).
+Measurements: sequential scalar updates with the residual edit against the full innovation variance,
+each set also tested jointly against its a-priori covariance, underweighting when the prior dominates a
+measurement's noise, and the re-acquisition rule after a run of rejected sets (``editing``).
 """
 
 from __future__ import annotations
