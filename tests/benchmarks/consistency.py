@@ -3,11 +3,11 @@
     python tests/benchmarks/consistency.py [--seeds 1 2 3] [--jobs 2] [--sweeps table5_clock ...]
                                            [--cases baseline ...] [--out DIR] [--json OUT.json]
 
-Every case of every sweep in scenarios/sweeps/ runs on every seed as a Monte Carlo task of
-``nodes.sweep`` in batch mode (the models without ROS, equal bit for bit to the emulator; local process
-pool of ``--jobs`` workers; results cached under ``--out``, so a rerun after a code change recomputes
-and one without reuses), judged from its scenario's ``analysis.settle_s`` with the report.json figures
-of ``navloop analyze``:
+Every case of every sweep in scenarios/sweeps/ runs on every seed, for the sweep's spacecraft, as a
+Monte Carlo task of ``nodes.sweep`` in batch mode (the models without ROS, equal bit for bit to the
+emulator; a local process pool of ``--jobs`` workers; results cached under ``--out``, so a rerun after a
+code change recomputes and one without reuses), judged from its scenario's ``analysis.settle_s`` with
+the report.json figures of ``navloop analyze``:
 
 - ``in3s``: percent of time the RSS position error is within 3x the RSS formal sigma (criterion >= 95);
 - ``NEES``: time mean of the position NEES (3 for a consistent filter, chi-square with 3 degrees of
@@ -25,6 +25,7 @@ Prints one row per case and seed, one ANEES row per case, the criteria not met, 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import sys
@@ -39,6 +40,16 @@ if str(ROOT) not in sys.path:
     sys.path.insert(0, str(ROOT))
 
 SWEEPS = ROOT / "scenarios" / "sweeps"
+
+
+def only_judged_spacecraft(task, name: str | None):
+    """The task with its scenario cut to the sweep's spacecraft: a batch run of one spacecraft is the same
+    as its share of a formation run (each spacecraft has its own truth propagation and random streams),
+    and a four-spacecraft sweep costs four times as much."""
+    if name is None:
+        return task
+    spacecraft = [sc for sc in task.scenario["spacecraft"] if sc["name"] == name]
+    return dataclasses.replace(task, scenario={**task.scenario, "spacecraft": spacecraft})
 
 
 def row(sweep, result) -> dict:
@@ -117,7 +128,7 @@ def main() -> int:
         tasks = [
             t for t in make_tasks(sweep, "batch", args.seeds) if args.cases is None or t.case in args.cases
         ]
-        plan.append((sweep, tasks))
+        plan.append((sweep, [only_judged_spacecraft(t, sweep.spacecraft) for t in tasks]))
     n_tasks = sum(len(t) for _, t in plan)
     wall0 = time.perf_counter()
     engine = make_engine("local", max(1, min(args.jobs, n_tasks)))

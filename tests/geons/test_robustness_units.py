@@ -285,3 +285,19 @@ def test_underweighted_update_is_the_kalman_update_with_r_plus_beta_hph() -> Non
         k = P @ h / s_eff
         joseph = P - np.outer(k, h @ P) - np.outer(P @ h, k) + np.outer(k, k) * (a + r)
         assert np.all(np.linalg.eigvalsh(out.covariance - joseph) > -1e-6 * np.max(np.abs(joseph)))
+
+
+def test_joint_nis_is_the_quadratic_form_and_stays_finite_for_a_huge_rank_deficient_prior() -> None:
+    from nodes.roles.geons.editing import joint_nis
+
+    rng = np.random.default_rng(11)
+    h = rng.standard_normal((3, 9))
+    a = rng.standard_normal((9, 9))
+    hph = h @ (a @ a.T) @ h.T
+    nu, r = rng.standard_normal(3) * 100.0, np.array([1600.0, 1600.0, 100.0])
+    assert joint_nis(nu, hph, r) == pytest.approx(nu @ np.linalg.solve(hph + np.diag(r), nu), rel=1e-10)
+    # a rank-one prior 1e12 times the noise (what a clock-block re-acquisition tries at its largest scale):
+    # Sherman-Morrison, nuᵀ(R + c·v·vᵀ)⁻¹nu = nuᵀR⁻¹nu - c·(vᵀR⁻¹nu)² / (1 + c·vᵀR⁻¹v)
+    v, c = h[0, :3], 1e12
+    exact = nu @ (nu / r) - c * (v @ (nu / r)) ** 2 / (1.0 + c * (v @ (v / r)))
+    assert joint_nis(nu, c * np.outer(v, v), r) == pytest.approx(exact, rel=1e-6)

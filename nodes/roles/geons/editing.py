@@ -54,7 +54,7 @@ from scipy.stats import chi2
 
 _BISECT_STEPS = 200  # on log(lambda); stops at 1e-12
 _MARGIN = 1.0 + 1e-9  # the measurement brought exactly to its gate must still pass after rounding
-MAX_SCALE = 1e12
+MAX_SCALE = 1e8  # sigma x 1e4: beyond any prior that pseudoranges can still reconcile
 
 
 def set_gate(edit_ratio: float, m: int) -> float:
@@ -64,8 +64,16 @@ def set_gate(edit_ratio: float, m: int) -> float:
 
 
 def joint_nis(nu: np.ndarray, hph: np.ndarray, r: np.ndarray) -> float:
-    """nuᵀ·(HPHᵀ + diag(r))⁻¹·nu for a set's residuals nu (m,), HPHᵀ (m, m), variances r (m,)."""
-    return float(nu @ np.linalg.solve(hph + np.diag(r), nu))
+    """nuᵀ·(HPHᵀ + diag(r))⁻¹·nu for a set's residuals nu (m,), HPHᵀ (m, m), variances r (m,) > 0.
+
+    In the measurement-whitened form (R^-1/2·HPHᵀ·R^-1/2 = Q·diag(e)·Qᵀ, e >= 0, w = Qᵀ·R^-1/2·nu:
+    NIS = sum w_i² / (e_i + 1)), well defined however large and rank-deficient HPHᵀ is (a solve of
+    HPHᵀ + R can fail as singular, or turn negative, when a re-acquisition tries a strongly scaled prior
+    whose H·P·Hᵀ has a rank below m, e.g. the clock block's)."""
+    root = 1.0 / np.sqrt(r)
+    e, q = np.linalg.eigh(root[:, None] * hph * root[None, :])
+    w = q.T @ (root * nu)
+    return float(np.sum(w * w / (np.maximum(e, 0.0) + 1.0)))
 
 
 def consistent_subset(
