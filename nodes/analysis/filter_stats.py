@@ -24,10 +24,10 @@ from typing import Any
 import numpy as np
 from scipy.stats import chi2
 
+from msgs_py.records import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
 from nodes.analysis.bagio import SpacecraftSeries
 from nodes.analysis.errors import ErrorSeries
 from nodes.analysis.requirements import time_weights
-from nodes.roles.geons.outputs import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
 
 NEES95_3DOF = float(chi2.ppf(0.95, 3))  # 7.81
 NIS95_1DOF = float(chi2.ppf(0.95, 1))  # 3.84

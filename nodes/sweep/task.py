@@ -174,7 +174,8 @@ def estimator_digest(series) -> str:
 
 # ---- batch mode -------------------------------------------------------------------------------------
 def batch_bag(task: Task):
-    """The models of every spacecraft of the task, as the analysis' ``Bag`` (what the ROS run records)."""
+    """The models of every spacecraft of the task, as the analysis' ``Bag`` (the records the ROS run
+    records, as the analysis reads them)."""
     from nodes.analysis.bagio import Bag
     from nodes.launch.batch import run_models
     from nodes.scenario import parse_scenario

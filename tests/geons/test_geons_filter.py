@@ -11,7 +11,15 @@ from geons_oracle import JosephEKF, PointMass, process_noise
 from geons_sim import RE, elliptic_state, measurement_sets, simulate_set, truth_arc
 from scipy import stats
 
-from msgs_py.records import PSEUDORANGE_DTYPE, AveragedAcceleration, PseudorangeSet
+from msgs_py.records import (
+    EDIT_INVALID,
+    EDIT_LOW_RAY,
+    EDIT_NONE,
+    EDIT_RESIDUAL,
+    PSEUDORANGE_DTYPE,
+    AveragedAcceleration,
+    PseudorangeSet,
+)
 from nodes.astro.constants import C_LIGHT
 from nodes.rng import component_rng
 from nodes.roles.geons import (
@@ -21,7 +29,6 @@ from nodes.roles.geons import (
     initial_covariance,
     perturbed_initial_state,
 )
-from nodes.roles.geons.outputs import EDIT_INVALID, EDIT_LOW_RAY, EDIT_NONE, EDIT_RESIDUAL
 from nodes.roles.geons.ud import ud_to_cov
 from nodes.roles.truth_world.uso_clock import clock_noise_covariance, clock_transition_matrix
 
@@ -278,11 +285,13 @@ def test_outputs_periodic_and_per_set_in_si_units():
 @pytest.mark.parametrize(
     ("d", "message"),
     [
-        ({"sigma_pseudorange_m": -4.0}, "sigma_pseudorange_m: must be > 0, got -4.0"),
-        ({"edit_ratio": "nine"}, "edit_ratio: expected a finite number, got 'nine'"),
-        ({"step": 30}, r"unknown field\(s\) \['step'\]"),
-        ({"use_receiver_sigma": 1}, "use_receiver_sigma: expected true/false"),
-        ({"clock_q2_s2_per_s3": -1e-26}, "clock_q2_s2_per_s3: must be >= 0"),
+        ({"sigma_pseudorange_m": -4.0}, "sigma_pseudorange_m: -4.0: must be > 0"),
+        ({"edit_ratio": "nine"}, "edit_ratio: 'nine': expected a finite number"),
+        ({"step": 30}, "step: 30: unknown field"),
+        ({"use_receiver_sigma": 1}, "use_receiver_sigma: 1: expected true or false"),
+        ({"clock_q2_s2_per_s3": -1e-26}, "clock_q2_s2_per_s3: -1e-26: must be >= 0"),
+        ({"burn_noise": "exact"}, "burn_noise: 'exact': must be one of"),
+        ({"reacquire_after_sets": -1}, "reacquire_after_sets: -1: must be >= 0"),
     ],
 )
 def test_config_errors_name_field_and_value(d, message):
@@ -292,10 +301,12 @@ def test_config_errors_name_field_and_value(d, message):
 
 def test_config_from_dict_accepts_scenario_values():
     cfg = GeonsConfig.from_dict(
-        {"step_s": 30, "edit_ratio": 16, "maneuver_accel_sigma_m_per_s2": None, "clock_q3_s2_per_s5": "1e-38"}
+        {"step_s": 30, "edit_ratio": 16, "maneuver_accel_sigma_m_per_s2": None, "clock_q3_s2_per_s5": 1e-38}
     )
     assert cfg.step_s == 30.0 and cfg.edit_ratio == 16.0 and cfg.clock_q3_s2_per_s5 == 1e-38
     assert GeonsConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="clock_q3_s2_per_s5: '1e-38': expected a finite number"):
+        GeonsConfig.from_dict({"clock_q3_s2_per_s5": "1e-38"})  # text is never a number (nodes.config)
 
 
 def test_layout_extends_with_a_further_state():

@@ -18,10 +18,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from msgs_py import contract
 from nodes.analysis.align import truth_at
 from nodes.analysis.errors import errors
 from nodes.analysis.filter_stats import filter_summary
 from nodes.launch.batch import run_models
+from nodes.roles.geons.model import build_filter
 from nodes.scenario import load_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
@@ -34,10 +36,28 @@ def _run(name: str, overrides: dict):
     return scenario, run, series, errors(series).since(scenario.settle_s)
 
 
-def _updates_leaving_prior_3_sigma(run, series, settle_s: float) -> list[tuple[float, float, float, float]]:
+def _measurement_outputs(scenario, run, seed: int = 1) -> list:
+    """The filter's outputs at its measurement epochs (with the a-priori state and covariance each set was
+    processed against, which the published records do not carry): the run's GN&C averages and
+    pseudorange sets fed again, in the geons model's order, to the same filter."""
+    f = build_filter(scenario, "mms1", seed)
+    topics = (contract.GNC_ACCEL, contract.PSEUDORANGES)
+    events = sorted(
+        ((r.t, t.order, t.name, r) for t in topics for r in run.records[t.name]), key=lambda e: e[:2]
+    )
+    outs = []
+    for _, _, name, record in events:
+        if name == contract.GNC_ACCEL.name:
+            f.apply_acceleration(record)
+        elif len(record.points):
+            outs += [o for o in f.process(record) if o.kind == "measurement"]
+    return outs
+
+
+def _updates_leaving_prior_3_sigma(scenario, run, series) -> list[tuple[float, float, float, float]]:
     """(t, prior error, posterior error, prior 3-sigma) of every update that took the RSS position error
     from inside its a-priori 3 sigma (RSS) to outside it."""
-    meas = [o for o in run.outputs if o.prior_state is not None and o.t >= settle_s]
+    meas = [o for o in _measurement_outputs(scenario, run) if o.t >= scenario.settle_s]
     r = truth_at(series.truth_t, series.truth_r, series.truth_v, np.array([o.t for o in meas]))[0]
     bad = []
     for o, x in zip(meas, r, strict=True):
@@ -50,7 +70,7 @@ def _updates_leaving_prior_3_sigma(run, series, settle_s: float) -> list[tuple[f
 
 def _assert_consistent(scenario, run, series, e) -> dict:
     stats = filter_summary(e, series, scenario.settle_s)
-    assert _updates_leaving_prior_3_sigma(run, series, scenario.settle_s) == []
+    assert _updates_leaving_prior_3_sigma(scenario, run, series) == []
     assert stats["nees"]["position"]["pct_below_95"] >= 95.0, stats["nees"]
     limit = scenario.model_params("mms1", "geons").reacquire_after_sets
     assert stats["rejected_sets"]["longest_run"] <= limit, stats["rejected_sets"]
@@ -75,10 +95,10 @@ def long_coast():
 def test_long_coast_few_svs_worst_errors_mistuned_clock(long_coast) -> None:
     scenario, run, series, e = long_coast
     m2 = scenario.spacecraft_named("mms1").burns[1]
-    with_data = np.array([p.t_tag for p in run.pseudoranges if len(p.points)])
+    with_data = np.array([p.t for p in run.pseudoranges if len(p.points)])
     after = with_data[with_data > m2.end_s]
     assert after[0] - m2.end_s > 45 * 3600  # the ~50-h coast without GPS after M2
-    first_sets = [p for p in run.pseudoranges if after[0] <= p.t_tag < after[0] + 3 * 3600 and len(p.points)]
+    first_sets = [p for p in run.pseudoranges if after[0] <= p.t < after[0] + 3 * 3600 and len(p.points)]
     assert max(len(p.points) for p in first_sets) <= 2  # it comes back one or two SVs at a time
     stats = _assert_consistent(scenario, run, series, e)
     assert stats["sets"]["rejected"] > 0  # the coast left the filter wrong enough for the rule to act

@@ -13,7 +13,7 @@ from geons_oracle import PointMass
 from geons_sim import RE, elliptic_state, simulate_set
 from scipy.stats import chi2
 
-from msgs_py.records import AveragedAcceleration
+from msgs_py.records import EDIT_NONE, EDIT_RESIDUAL, AveragedAcceleration
 from nodes.astro.constants import C_LIGHT
 from nodes.rng import component_rng
 from nodes.roles.geons import GeonsConfig, GeonsFilter
@@ -26,7 +26,6 @@ from nodes.roles.geons.editing import (
     underweighted_variance,
 )
 from nodes.roles.geons.measurement import pseudorange_model
-from nodes.roles.geons.outputs import EDIT_NONE, EDIT_RESIDUAL
 from nodes.roles.geons.ud import ud_factor, ud_to_cov
 from nodes.roles.gnc_averager.accelerometer import AccelerometerErrorModel, AccelerometerParams
 from nodes.roles.truth_world.uso_clock import event_acceleration, per_orbit_events

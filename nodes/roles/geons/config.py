@@ -6,25 +6,10 @@ Defaults are the seed's figures where it gives them; the tuning values it leaves
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass, fields
 from typing import Any
 
-_NOT_FLOAT = ("burn_noise", "reacquire_after_sets", "use_receiver_sigma")
-
-
-def _number(value: Any) -> Any:
-    """Ints as floats, and numeric strings as floats (PyYAML reads ``1e-14``, without a dot, as a
-    string); anything else is left for the field checks to report."""
-    if isinstance(value, int) and not isinstance(value, bool):
-        return float(value)
-    if isinstance(value, str):
-        try:
-            return float(value)
-        except ValueError:
-            return value
-    return value
-
+from nodes.config import parameters, require
 
 BURN_NOISE_MODES = ("knowledge", "reported")
 
@@ -104,45 +89,26 @@ class GeonsConfig:
     init_clock_drift_rate: float = 0.0  # s/s^2
 
     def __post_init__(self) -> None:
+        require(
+            self.burn_noise in BURN_NOISE_MODES, "burn_noise", self.burn_noise, f"one of {BURN_NOISE_MODES}"
+        )
+        require(self.reacquire_after_sets >= 0, "reacquire_after_sets", self.reacquire_after_sets, ">= 0")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "use_receiver_sigma":
-                if not isinstance(value, bool):
-                    raise ValueError(f"geons config: field {f.name}: expected true/false, got {value!r}")
+            if f.type not in ("float", "float | None") or value is None:
                 continue
-            if f.name == "burn_noise":
-                if value not in BURN_NOISE_MODES:
-                    raise ValueError(
-                        f"geons config: field {f.name}: expected one of {BURN_NOISE_MODES}, got {value!r}"
-                    )
-                continue
-            if f.name == "reacquire_after_sets":
-                if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                    raise ValueError(
-                        f"geons config: field {f.name}: expected a whole number >= 0, got {value!r}"
-                    )
-                continue
-            if value is None and f.name == "maneuver_accel_sigma_m_per_s2":
-                continue
-            if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-                raise ValueError(f"geons config: field {f.name}: expected a finite number, got {value!r}")
             positive = f.name in ("step_s", "sigma_pseudorange_m", "edit_ratio") or f.name.startswith(
                 "init_sigma_"
             )
-            if positive and value <= 0:
-                raise ValueError(f"geons config: field {f.name}: must be > 0, got {value!r}")
-            if not positive and not f.name.startswith("init_clock_") and value < 0:
-                raise ValueError(f"geons config: field {f.name}: must be >= 0, got {value!r}")
+            if positive:
+                require(value > 0, f.name, value, "> 0")
+            elif not f.name.startswith("init_clock_"):
+                require(value >= 0, f.name, value, ">= 0")
 
     @classmethod
     def from_dict(cls, d: dict[str, Any] | None) -> GeonsConfig:
-        """Build from a scenario mapping; unknown keys are an error (a typo must not be ignored)."""
-        d = dict(d or {})
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(d) - known)
-        if unknown:
-            raise ValueError(f"geons config: unknown field(s) {unknown}; known fields: {sorted(known)}")
-        return cls(**{k: v if k in _NOT_FLOAT else _number(v) for k, v in d.items()})
+        """From a scenario section, each field checked against its annotation (nodes.config)."""
+        return parameters(cls, d, "geons")
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
