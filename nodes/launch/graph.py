@@ -12,8 +12,6 @@ from __future__ import annotations
 import uuid
 from dataclasses import dataclass, field
 
-import yaml
-
 from msgs_py.contract import (
     CLOCK,
     RECORDER,
@@ -41,6 +39,8 @@ class Process:
     subscribes: list[str] = field(default_factory=list)
     watches: list[str] = field(default_factory=list)  # nodes whose progress records it follows
     speaks_for: list[str] = field(default_factory=list)  # nodes whose progress it publishes (replay)
+    external: bool = False  # run by the user, not started: its subscriptions are waited for at start
+    open_end: bool = False  # its end waits for external nodes (the recorder of a run with one)
 
     def argv(self, python: str) -> list[str]:
         args = [python, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}"]
@@ -49,12 +49,17 @@ class Process:
         return args
 
 
+def _quoted(text: str) -> str:
+    """A YAML single-quoted string: ROS parses ``-p`` values as YAML, so an unquoted run id such as
+    ``2481085759e6`` would arrive as a number."""
+    return "'" + text.replace("'", "''") + "'"
+
+
 def _param(value: object) -> str:
     if isinstance(value, list):  # a string array; [''] for an empty one (ROS cannot type [])
-        value = value or [""]
-        return "[" + ",".join(f"'{v}'" for v in value) + "]"
-    if isinstance(value, str) and not isinstance(yaml.safe_load(value or "''"), str):
-        return f"'{value}'"  # ROS reads the value as YAML: a run id of digits only would be an integer
+        return "[" + ",".join(_quoted(str(v)) for v in value or [""]) + "]"
+    if isinstance(value, str):
+        return _quoted(value)
     return str(value)
 
 
@@ -77,15 +82,42 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] | None = None
     return out
 
 
-def recorder(spacecraft: list[str], bag_dir: str, producers: list[str]) -> Process:
+def external_outputs(external: list[str]) -> list[str]:
+    """The topic each external node must publish before simulated time starts: its role's first output
+    (``/mms1/geons`` -> ``/mms1/geons/state``, the estimate)."""
+    out = []
+    for name in external:
+        namespace, _, role = name.rpartition("/")
+        out.append(f"{namespace}/{outputs_of(role)[0].name}")
+    return out
+
+
+def recorder(
+    spacecraft: list[str],
+    bag_dir: str,
+    producers: list[str],
+    external: list[str] = (),
+    quiet_s: float = 0.0,
+) -> Process:
+    """The recorder of every topic. It waits for a publisher of each ``external`` node's estimate at
+    start, and records them until they say they are done (their progress, if they publish it) or have
+    been quiet for ``quiet_s`` wall seconds after the rest."""
     topics = recorded_topics(spacecraft)
+    params = {"bag": bag_dir, "nodes": producers, "topics": topics}
+    if external:
+        params |= {
+            "external": list(external),
+            "external_outputs": external_outputs(external),
+            "quiet_s": float(quiet_s),
+        }
     return Process(
         "nodes.roles.recorder",
         RECORDER,
         "/navloop",
-        {"bag": bag_dir, "nodes": producers, "topics": topics},
+        params,
         subscribes=[t.partition("=")[0] for t in topics],
         watches=producers,
+        open_end=bool(external),
     )
 
 
@@ -94,15 +126,19 @@ def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = 
     (every node also subscribes to /clock through its sim-time source)."""
     run_id = run_id or uuid.uuid4().hex[:12]  # every record of the run carries it
     readers: dict[str, int] = {}
-    for q in processes:
-        for topic in {*q.subscribes, *map(progress_topic, q.watches)}:
+    for q in processes:  # an external node is waited for on its inputs only (not /clock, nor progress)
+        for topic in {*q.subscribes, *([] if q.external else map(progress_topic, q.watches))}:
             readers[topic] = readers.get(topic, 0) + 1
+    started = sum(not q.external for q in processes)
     for p in processes:
         p.params = {"scenario": scenario_path, "seed": seed, "run_id": run_id, **p.params}
         topics = [*p.publishes, *map(progress_topic, [p.name, *p.speaks_for])]
-        expect = {t: readers.get(t, 0) + (len(processes) if t == CLOCK.name else 0) for t in topics}
+        expect = {t: readers.get(t, 0) + (started if t == CLOCK.name else 0) for t in topics}
         p.params["expect_subscribers"] = [f"{t}={n}" for t, n in expect.items() if n]
     return processes
+
+
+WINDOW_S = 1800.0  # how far (model seconds) the clock driver and a replay run ahead of the slowest node
 
 
 def build_graph(
@@ -112,23 +148,29 @@ def build_graph(
     bag_dir: str,
     rate: float = 0.0,
     external: tuple[str, ...] = (),
+    quiet_s: float = 30.0,
 ) -> list[Process]:
     """A live run: recorder first, the nodes of every spacecraft, the clock driver last.
 
-    ``external`` roles are left out: the user runs them (their own flight software on the same
-    topics). Nobody waits for them, and their outputs are recorded as they arrive."""
-    nodes = [p for p in spacecraft_nodes(spacecraft) if p.name.rsplit("/", 1)[1] not in external]
-    names = [p.name for p in nodes]
+    ``external`` roles are not started: the user runs them (their own flight software on the same
+    topics). Simulated time starts once they have subscribed to their inputs; no node waits for them
+    after that; the recorder keeps their outputs until they are done (see :func:`recorder`)."""
+    everyone = spacecraft_nodes(spacecraft)
+    for p in everyone:
+        p.external = p.name.rsplit("/", 1)[1] in external
+    names = [p.name for p in everyone if not p.external]
+    outside = [p.name for p in everyone if p.external]
     watched = [*names, RECORDER]
     driver = Process(
         "nodes.roles.sim_clock",
         SIM_CLOCK,
         "/navloop",
-        {"nodes": watched, "rate": float(rate)},
+        {"nodes": watched, "rate": float(rate), "window_s": WINDOW_S},
         publishes=[CLOCK.name],
         watches=watched,
     )
-    return wire([recorder(spacecraft, bag_dir, [*names, SIM_CLOCK]), *nodes, driver], scenario_path, seed)
+    rec = recorder(spacecraft, bag_dir, [*names, SIM_CLOCK], outside, quiet_s)
+    return wire([rec, *everyone, driver], scenario_path, seed)
 
 
 def recorded_topics(spacecraft: list[str]) -> list[str]:
