@@ -19,6 +19,9 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
     uso_clock: {...}                 # USO truth clock (nodes.roles.truth_world.uso_clock.UsoClockParams)
     accelerometer: {...}             # thrust-acceleration knowledge errors (nodes.roles.gnc_averager)
     geons: {...}                     # the onboard filter (nodes.roles.geons.config.GeonsConfig)
+    analysis:
+      settle_s: 31919                # estimates before this (the filter's initial convergence) are left
+                                     # out of verdicts, maxima and consistency (default 0)
     spacecraft:                      # required, 1..4 of mms1..mms4
       - name: mms1
         initial:                     # exactly one of:
@@ -69,6 +72,7 @@ TOP_LEVEL = {
     "truth",
     "onboard",
     "spacecraft",
+    "analysis",
     *MODEL_SECTIONS,
 }
 TRUTH_STEPS = (1.0, 2.0, 5.0, 10.0)
@@ -98,6 +102,7 @@ class Scenario:
     spacecraft: tuple[SpacecraftConfig, ...]
     estimator: str  # the onboard estimator's name (``nodes.roles.ESTIMATORS``)
     mapping: Mapping[str, Any] = field(repr=False)  # the file's content as loaded (for records and sweeps)
+    settle_s: float = 0.0  # analysis.settle_s: the judged window starts here (model s)
 
     def spacecraft_named(self, name: str) -> SpacecraftConfig:
         for sc in self.spacecraft:
@@ -163,6 +168,12 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
         step in TRUTH_STEPS,
         f"must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
     )
+    analysis = f.sub("analysis", {})
+    analysis.known({"settle_s"})
+    settle = analysis.number("settle_s", 0.0)
+    analysis.check(
+        "settle_s", settle, 0.0 <= settle < duration, f"must be >= 0 and below duration_s ({duration!r})"
+    )
     onboard = f.sub("onboard", {})
     onboard.known({"force_model", "spacecraft", "estimator"})
     from nodes.roles import ESTIMATORS
@@ -189,7 +200,18 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
                 lambda p, s=section: _construct(s, p)
             )
     return Scenario(
-        name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, estimator, dict(mapping)
+        name,
+        path,
+        epoch,
+        duration,
+        seed,
+        step,
+        truth_fm,
+        onboard_fm,
+        spacecraft,
+        estimator,
+        dict(mapping),
+        settle,
     )
 
 
