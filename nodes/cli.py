@@ -54,6 +54,10 @@ def main(argv: list[str] | None = None) -> int:
     except UserError as exc:
         print(f"navloop {args.command}: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # a path the user named that cannot be used: one line, not a traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"navloop {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"navloop {args.command}: interrupted", file=sys.stderr)
         return 130

@@ -15,7 +15,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import re
+import stat
 import types
 import typing
 from collections.abc import Mapping
@@ -49,20 +51,75 @@ def require(condition: bool, where: str, value: Any, what: str) -> None:
 
 
 # ---- YAML ---------------------------------------------------------------------------------------------
+SEED_MAX = 2**63 - 1  # seeds are ROS integer parameters: int64
+MAX_FILE_BYTES = 1 << 20  # a configuration file is text an engineer writes: the largest shipped is 9 kB
+MAX_DEPTH = 64  # nesting of mappings and lists (the deepest shipped file has 6 levels)
+MAX_VALUES = 100_000  # values after aliases are expanded (an anchor "bomb" expands to billions)
+
+
 class _Loader(yaml.SafeLoader):
-    """Safe YAML, plus: floats as engineers write them (YAML 1.1 wants a dot and a signed exponent),
-    and a repeated key is an error instead of the last one silently winning."""
+    """Safe YAML, plus: floats as engineers write them (YAML 1.1 wants a dot and a signed exponent); a
+    repeated key is an error instead of the last one silently winning; keys are text; bounded nesting
+    and alias expansion, so that no file can exhaust the stack or the memory of what reads it."""
+
+    depth = 0
+
+    def compose_node(self, parent, index):
+        self.depth += 1
+        try:
+            if self.depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", self.peek_event().start_mark
+                )
+            return super().compose_node(parent, index)
+        finally:
+            self.depth -= 1
+
+    def get_single_node(self):
+        node = super().get_single_node()
+        if node is not None and _expanded_size(node, {}) > MAX_VALUES:
+            raise yaml.composer.ComposerError(
+                None, None, f"expands to more than {MAX_VALUES} values through its aliases", node.start_mark
+            )
+        return node
 
     def construct_mapping(self, node, deep=False):
         seen = set()
         for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode):
+                kind = "list" if isinstance(key_node, yaml.SequenceNode) else "mapping"
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"a {kind} as a key (field names are text)", key_node.start_mark
+                )
             key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, str):
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"key {key!r} is not text (field names are text)", key_node.start_mark
+                )
             if key in seen:
                 raise yaml.constructor.ConstructorError(
                     None, None, f"duplicate key {key!r}", key_node.start_mark
                 )
             seen.add(key)
         return super().construct_mapping(node, deep)
+
+
+def _expanded_size(node, sizes: dict[int, int]) -> int:
+    """The number of values ``node`` stands for with every alias expanded (shared nodes counted once per
+    use, each computed once); a node inside itself (a recursive alias) counts as too many."""
+    if id(node) in sizes:
+        return sizes[id(node)]
+    sizes[id(node)] = MAX_VALUES + 1  # while its children are counted: a cycle is too many
+    children = node.value if isinstance(node, yaml.SequenceNode) else []
+    if isinstance(node, yaml.MappingNode):
+        children = [n for pair in node.value for n in pair]
+    total = 1
+    for child in children:
+        total += _expanded_size(child, sizes)
+        if total > MAX_VALUES:
+            break
+    sizes[id(node)] = total
+    return total
 
 
 _Loader.add_implicit_resolver(
@@ -85,11 +142,28 @@ def parse_yaml(text: str, source: str | Path) -> Any:
 
 
 def load_yaml(path: str | Path) -> Any:
-    """A YAML file's content, or a ConfigError naming the file."""
+    """A YAML file's content, or a ConfigError naming the file. Only a regular file of UTF-8 text up to
+    MAX_FILE_BYTES is read (not a device, a FIFO, a directory or a binary file)."""
     try:
-        text = Path(path).read_text()
+        with open(path, "rb", opener=lambda p, flags: os.open(p, flags | os.O_NONBLOCK)) as f:
+            info = os.fstat(f.fileno())
+            if not stat.S_ISREG(info.st_mode):
+                raise ConfigError(f"{path}: not a regular file")
+            if info.st_size > MAX_FILE_BYTES:
+                raise ConfigError(
+                    f"{path}: {info.st_size} bytes: larger than {MAX_FILE_BYTES} (not a configuration file?)"
+                )
+            data = f.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ConfigError(f"{path}: cannot read: {exc.strerror}") from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ConfigError(
+            f"{path}: byte {exc.start}: {data[exc.start]:#04x}: not UTF-8 text (save the file as UTF-8)"
+        ) from None
+    if "\0" in text:
+        raise ConfigError(f"{path}: byte {text.index(chr(0))}: 0x00: a binary file, not YAML text")
     return parse_yaml(text, path)
 
 
@@ -99,6 +173,21 @@ def load_mapping(path: str | Path, what: str) -> Fields:
     if not isinstance(data, dict):
         raise ConfigError(f"{path}: expected a mapping of {what} at the top level")
     return Fields(path, data)
+
+
+def output_directory(out: Path, what: str, option: str = "--out", hint: str = "") -> Path:
+    """``out`` as a directory ``what`` can be written to, created if need be, before any work starts;
+    else a ConfigError naming the option and the path (``hint`` added to the line)."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"{option} {out}: exists and is not a directory")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"{option} {out}: cannot write {what} there: {exc.strerror}{hint}") from None
+    if not os.access(out, os.W_OK):
+        raise ConfigError(f"{option} {out}: cannot write {what} there: not writable{hint}")
+    return out
 
 
 # ---- values -------------------------------------------------------------------------------------------
@@ -115,8 +204,8 @@ def check_value(value: Any, kind: Any, field: str) -> Any:
             return check_value(value, rest[0], field)
         return value
     if kind is float:
-        if isinstance(value, bool) or not isinstance(value, int | float) or not math.isfinite(value):
-            raise FieldError(field, value, "expected a finite number" + _unit_hint(field, value))
+        if isinstance(value, bool) or not isinstance(value, int | float) or not _finite(value):
+            raise FieldError(field, _shown(value), "expected a finite number" + _unit_hint(field, value))
         return float(value)
     if kind is int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -152,6 +241,20 @@ def check_value(value: Any, kind: Any, field: str) -> Any:
         if isinstance(value, bool) or not isinstance(value, kind):
             raise FieldError(field, value, f"expected {' or '.join(_name(k) for k in kind)}")
         return value
+    return value
+
+
+def _finite(value: int | float) -> bool:
+    try:
+        return math.isfinite(value)
+    except OverflowError:  # an int beyond the float range (a 400-digit number)
+        return False
+
+
+def _shown(value: Any) -> Any:
+    """A value as an error line shows it: a number of hundreds of digits by its magnitude."""
+    if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**30:
+        return f"{'-' if value < 0 else ''}<{len(str(abs(value)))}-digit number>"
     return value
 
 

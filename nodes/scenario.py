@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nodes.config import Fields, load_mapping, parameters
+from nodes.config import SEED_MAX, Fields, load_mapping, parameters
 from nodes.errors import ConfigError
 
 SPACECRAFT_NAMES = ("mms1", "mms2", "mms3", "mms4")
@@ -71,6 +71,11 @@ TOP_LEVEL = {
     *MODEL_SECTIONS,
 }
 TRUTH_STEPS = (1.0, 2.0, 5.0, 10.0)
+# Limits (scenarios/README.md, "Limits"):
+EPOCH_MIN = "1972-01-01T00:00:00"  # UTC, and with it UT1 and the Earth's rotation, starts in 1972
+STAMP_MAX_S = 2**31 - 1  # builtin_interfaces/Time.sec is an int32: 2038-01-19T03:14:07 on the stamps' scale
+DURATION_MAX_S = 366 * 86400.0  # the truth of a whole run is propagated and held in memory at start
+PERIGEE_MIN_M = 6.4e6  # an orbit's perigee radius: above the Earth (6378 km) and its densest air
 
 
 @dataclass(frozen=True)
@@ -96,6 +101,7 @@ class Scenario:
     onboard_force_model: Any
     spacecraft: tuple[SpacecraftConfig, ...]
     mapping: Mapping[str, Any] = field(repr=False)  # the file's content as loaded (for records and sweeps)
+    warnings: tuple[str, ...] = ()  # what is valid but likely not meant (a burn cut by the end of the run)
 
     def spacecraft_named(self, name: str) -> SpacecraftConfig:
         for sc in self.spacecraft:
@@ -149,9 +155,31 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
 
     epoch_text = f.get("epoch", str)
     epoch = f.call("epoch", Epoch.from_iso, epoch_text, "GPS")
+    f.check(
+        "epoch", epoch_text, epoch - Epoch.from_iso(EPOCH_MIN, "GPS") >= 0, f"must be {EPOCH_MIN} or later"
+    )
     duration = f.number("duration_s")
-    f.check("duration_s", duration, duration > 0, "must be > 0")
+    f.check(
+        "duration_s",
+        duration,
+        0 < duration <= DURATION_MAX_S,
+        f"must be > 0 and <= {DURATION_MAX_S:.0f} (366 days)",
+    )
+    f.check(
+        "epoch",
+        epoch_text,
+        epoch.ros_stamp()[0] < STAMP_MAX_S,
+        "must be before 2038-01-19T03:14:07 (int32 ROS stamps)",
+    )
+    end_stamp = epoch.ros_stamp()[0] + duration
+    f.check(
+        "duration_s",
+        duration,
+        end_stamp <= STAMP_MAX_S,
+        "the run would end after 2038-01-19T03:14:07 (GPS), past what a ROS time stamp holds (int32 seconds)",
+    )
     seed = f.get("seed", int, 0)
+    f.check("seed", seed, 0 <= seed <= SEED_MAX, f"must be a whole number in 0..{SEED_MAX}")
     truth = f.sub("truth", {})
     truth.known({"output_step_s", "force_model"})
     step = truth.number("output_step_s", 10.0)
@@ -172,7 +200,8 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
     if not 1 <= len(entries) <= len(SPACECRAFT_NAMES):
         f.fail("spacecraft", f"{len(entries)} entries: need 1 to {len(SPACECRAFT_NAMES)}")
     onboard_sc = onboard.sub("spacecraft", {})
-    spacecraft = tuple(_spacecraft(e, global_sections, onboard_sc, duration) for e in entries)
+    warnings: list[str] = []
+    spacecraft = tuple(_spacecraft(e, global_sections, onboard_sc, duration, warnings) for e in entries)
     names = [sc.name for sc in spacecraft]
     f.check("spacecraft", names, len(set(names)) == len(names), "each spacecraft may appear once")
     for section in MODEL_SECTIONS:  # as written first, so errors name the right section
@@ -182,7 +211,19 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
             Fields(path, params, f"spacecraft[{sc.name}].{section}").build(
                 lambda p, s=section: _construct(s, p)
             )
-    return Scenario(name, path, epoch, duration, seed, step, truth_fm, onboard_fm, spacecraft, dict(mapping))
+    return Scenario(
+        name,
+        path,
+        epoch,
+        duration,
+        seed,
+        step,
+        truth_fm,
+        onboard_fm,
+        spacecraft,
+        dict(mapping),
+        tuple(warnings),
+    )
 
 
 def _with(default: Any, mapping: Mapping[str, Any]) -> Any:
@@ -190,7 +231,9 @@ def _with(default: Any, mapping: Mapping[str, Any]) -> Any:
     return parameters(type(default), {**default.__dict__, **mapping})
 
 
-def _spacecraft(entry: Fields, global_sections: dict, onboard_sc: Fields, duration: float):
+def _spacecraft(
+    entry: Fields, global_sections: dict, onboard_sc: Fields, duration: float, warnings: list[str]
+):
     entry.known({"name", "initial", "properties", "burns", *MODEL_SECTIONS})
     name = entry.get("name", str)
     entry.check(
@@ -202,7 +245,7 @@ def _spacecraft(entry: Fields, global_sections: dict, onboard_sc: Fields, durati
     props = entry.sub("properties", {}).params(SpacecraftProperties)
     onboard_props = onboard_sc.build(lambda m: _with(props, m))
     state = _initial_state(entry.sub("initial"))
-    burns, labels = _burns(entry, duration)
+    burns, labels = _burns(entry, duration, props.mass_kg, warnings)
     sections = {s: deep_merge(global_sections[s], entry.get(s, dict, {})) for s in MODEL_SECTIONS}
     return SpacecraftConfig(name, state, props, onboard_props, burns, labels, sections)
 
@@ -215,12 +258,25 @@ def _initial_state(initial: Fields) -> np.ndarray:
     if "cartesian" in initial.data:
         c = initial.sub("cartesian")
         c.known({"r_m", "v_m_per_s"})
-        return np.concatenate([c.get("r_m", vector), c.get("v_m_per_s", vector)])
+        r, v = np.array(c.get("r_m", vector)), np.array(c.get("v_m_per_s", vector))
+        perigee = _perigee_radius(r, v)
+        if not PERIGEE_MIN_M < perigee < np.inf:
+            c.fail(
+                "",
+                f"|r_m| = {np.linalg.norm(r):.6g} m, |v_m_per_s| = {np.linalg.norm(v):.6g} m/s: "
+                + (
+                    "not a closed orbit (escape speed or more)"
+                    if perigee == np.inf
+                    else f"perigee radius {perigee:.6g} m"
+                )
+                + f": need an ellipse with perigee above {PERIGEE_MIN_M:.0f} m (metres, m/s)",
+            )
+        return np.concatenate([r, v])
     k = initial.sub("keplerian")
     keys = ("a_m", "e", "i_deg", "raan_deg", "argp_deg", "nu_deg")
     k.known(set(keys))
     a, e, *angles = (k.number(key) for key in keys)
-    if not (a > 6.4e6 and 0 <= e < 1 and a * (1 - e) > 6.4e6):
+    if not (a > PERIGEE_MIN_M and 0 <= e < 1 and a * (1 - e) > PERIGEE_MIN_M):
         k.fail("", f"a_m={a!r}, e={e!r}: need an ellipse with perigee above the Earth (a_m in metres)")
     from nodes.astro.elements import keplerian_to_cartesian
 
@@ -228,7 +284,23 @@ def _initial_state(initial: Fields) -> np.ndarray:
     return np.concatenate([r, v])
 
 
-def _burns(entry: Fields, duration: float) -> tuple[tuple, tuple[str, ...]]:
+def _perigee_radius(r: np.ndarray, v: np.ndarray) -> float:
+    """The perigee radius (m) of the osculating orbit of (r, v) (EME2000, m, m/s); inf if not closed."""
+    from nodes.astro.constants import MU_EARTH
+
+    radius = float(np.linalg.norm(r))
+    if radius == 0.0:
+        return 0.0
+    energy = float(v @ v) / 2 - MU_EARTH / radius
+    if energy >= 0.0:
+        return np.inf
+    e = np.linalg.norm(((v @ v) - MU_EARTH / radius) * r - (r @ v) * v) / MU_EARTH
+    return -MU_EARTH / (2 * energy) * (1 - e)
+
+
+def _burns(
+    entry: Fields, duration: float, mass_kg: float, warnings: list[str]
+) -> tuple[tuple, tuple[str, ...]]:
     from nodes.astro.maneuvers import FiniteBurn
 
     burns = []
@@ -259,6 +331,20 @@ def _burns(entry: Fields, duration: float) -> tuple[tuple, tuple[str, ...]]:
         if b2.start_s < b1.end_s:
             entry.fail("burns", f"burns starting at {b1.start_s} s and {b2.start_s} s overlap")
     labels = tuple(label or f"M{k + 1}" for k, (_, label) in enumerate(burns))
+    propellant = 0.0
+    for (burn, _), label in zip(burns, labels, strict=True):
+        propellant += burn.mass_flow_kg_s * burn.duration_s
+        if propellant >= mass_kg:
+            entry.fail(
+                "burns",
+                f"burn {label} at {burn.start_s} s ({burn.thrust_n} N, isp_s {burn.isp_s}): the burns so far use "
+                f"{propellant:.4g} kg of propellant, the spacecraft's whole mass_kg {mass_kg}",
+            )
+        if burn.end_s > duration:
+            warnings.append(
+                f"{entry.source}: {entry.path('burns')}: burn {label} ends at {burn.end_s} s, after the run's end "
+                f"({duration} s): only its first {duration - burn.start_s:.6g} s are flown"
+            )
     return tuple(b for b, _ in burns), labels
 
 

@@ -38,13 +38,19 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--predict-every-h: must be > 0, got {args.predict_every_h}")
     if not args.settle_h >= 0:
         raise UserError(f"--settle-h: must be >= 0, got {args.settle_h}")
+    from nodes.config import output_directory
+
+    if args.out:  # before the bag is read: a bad --out fails at once
+        output_directory(args.out, "the analysis")
     start = time.perf_counter()
     try:
         bag = read_bag(args.bag, jobs=args.jobs)
     except BagError as exc:
         raise UserError(str(exc)) from exc
     out = args.out or args.bag / "analysis"
-    _writable(out, given=args.out is not None)
+    output_directory(
+        out, "the analysis", hint="" if args.out else " (inside the bag, the default): give --out DIR"
+    )
     report = analyze(
         bag,
         out,
@@ -61,23 +67,6 @@ def run(args: argparse.Namespace) -> int:
         f"in {time.perf_counter() - start:.1f} s"
     )
     return 0
-
-
-def _writable(out: Path, given: bool) -> None:
-    """UserError unless the analysis can be written to ``out`` (a read-only bag needs --out)."""
-    import os
-
-    from nodes.errors import UserError
-
-    hint = "" if given else " (inside the bag, the default): give --out DIR"
-    if out.exists() and not out.is_dir():
-        raise UserError(f"--out {out}: exists and is not a directory")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise UserError(f"{out}: cannot write the analysis there: {exc.strerror}{hint}") from None
-    if not os.access(out, os.W_OK):
-        raise UserError(f"{out}: cannot write the analysis there: not writable{hint}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -16,8 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import dataclasses
     import time
-    from pathlib import Path
 
+    from nodes.config import output_directory
     from nodes.errors import ConfigError
     from nodes.ground import report, scenario, study
 
@@ -36,6 +37,7 @@ def run(args: argparse.Namespace) -> int:
             if set(v.cases) & set(args.case)
         )
         scen = dataclasses.replace(scen.only(args.case), variants=variants)
+    output_directory(Path(args.out), "the lincov report")
     t0 = time.perf_counter()
     result = study.run_study(
         scen, lambda m: print(f"[{time.perf_counter() - t0:6.1f} s] {m}"), variants=not args.no_variants

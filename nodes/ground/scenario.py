@@ -452,9 +452,7 @@ def _variants(top: Fields, raw: dict, cases: list[str]) -> tuple[Variant, ...]:
         for dotted, value in changes.items():
             keys = str(dotted).split(".")
             if "variants" in keys or "cases" in keys:
-                v.fail(
-                    f"set.{dotted}", "a variant changes scenario fields, not its cases or variants", value
-                )
+                v.fail(f"set.{dotted}", "a variant changes scenario fields, not its cases or variants", value)
             node = nested
             for k in keys[:-1]:
                 node = node.setdefault(k, {})

@@ -7,11 +7,12 @@ import datetime as dt
 import json
 import os
 import shutil
+import sys
 from pathlib import Path
 
+from nodes.config import SEED_MAX
 from nodes.launch.watchdog import STALL_S
 
-SEED_MAX = 2**63 - 1  # ROS integer parameters are int64
 LOW_SPACE_BYTES = 4 << 20  # free space under which a failed run is put down to a full disk
 
 
@@ -89,11 +90,15 @@ def run(args: argparse.Namespace) -> int:
     from nodes.scenario import load_scenario
 
     scenario = load_scenario(args.scenario)
+    for warning in scenario.warnings:
+        print(f"navloop run: warning: {warning}", file=sys.stderr)
     seed = scenario.seed if args.seed is None else args.seed
     if not 0 <= seed <= SEED_MAX:
         raise UserError(f"--seed {seed}: must be an integer in 0..{SEED_MAX}")
     if args.rate < 0:
         raise UserError(f"--rate {args.rate}: must be >= 0")
+    if args.stall_timeout < 0:
+        raise UserError(f"--stall-timeout {args.stall_timeout}: must be >= 0 (0: never)")
     if args.external_quiet_s < 0:
         raise UserError(f"--external-quiet-s {args.external_quiet_s}: must be >= 0")
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")

@@ -55,7 +55,7 @@ def run(args: argparse.Namespace) -> int:
     import time
     from dataclasses import replace
 
-    from nodes.config import FieldError
+    from nodes.config import FieldError, output_directory
     from nodes.errors import UserError
     from nodes.sweep.cache import Store
     from nodes.sweep.engine import make_engine
@@ -80,7 +80,7 @@ def run(args: argparse.Namespace) -> int:
         except FieldError as exc:
             raise UserError(str(exc)) from None
     out = args.out or Path("bags") / "sweeps" / sweep.name
-    out.mkdir(parents=True, exist_ok=True)
+    output_directory(out, "the sweep")
     runner = tuple(shlex.split(args.runner)) if args.runner else DEFAULT_RUNNER
     keep = str(Path(args.keep_bags).resolve()) if args.keep_bags else None
     tasks = make_tasks(sweep, args.mode, seeds, runner, keep)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 import datetime
+import os
 import re
 import subprocess
 import sys
@@ -40,6 +41,18 @@ def _set(path: str, value) -> Callable[[dict], None]:
             node[last] = value
 
     return mutate
+
+
+def _all(*mutations: Callable[[dict], None]) -> Callable[[dict], None]:
+    def mutate(m: dict) -> None:
+        for one in mutations:
+            one(m)
+
+    return mutate
+
+
+def _cartesian(r: list[float], v: list[float]) -> Callable[[dict], None]:
+    return _set("spacecraft.0.initial", {"cartesian": {"r_m": r, "v_m_per_s": v}})
 
 
 def _extra_spacecraft(name: str, count: int = 1) -> Callable[[dict], None]:
@@ -131,6 +144,57 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
         _set("epoch", datetime.datetime(2017, 5, 15)),
         "epoch: datetime.datetime(2017, 5, 15, 0, 0): expected text",
     ),
+    # limits from the physics and the bag format (scenarios/README.md, "Limits")
+    "negative seed": (_set("seed", -1), "seed: -1: must be a whole number in 0..9223372036854775807"),
+    "seed of 2^63": (
+        _set("seed", 2**63),
+        "seed: 9223372036854775808: must be a whole number in 0..9223372036854775807",
+    ),
+    "400-digit duration": (
+        _set("duration_s", 10**399),
+        "duration_s: '<400-digit number>': expected a finite number",
+    ),
+    "duration of 1e12 s": (
+        _set("duration_s", 1e12),
+        "duration_s: 1000000000000.0: must be > 0 and <= 31622400 (366 days)",
+    ),
+    "epoch after 2038-01-19": (
+        _set("epoch", "2040-01-01T00:00:00"),
+        "epoch: '2040-01-01T00:00:00': must be before 2038-01-19T03:14:07 (int32 ROS stamps)",
+    ),
+    "run ending after 2038-01-19": (
+        _set("epoch", "2038-01-15T00:00:00"),
+        "duration_s: 518400.0: the run would end after 2038-01-19T03:14:07 (GPS)",
+    ),
+    "epoch before 1972": (
+        _set("epoch", "1971-12-31T00:00:00"),
+        "epoch: '1971-12-31T00:00:00': must be 1972-01-01T00:00:00 or later",
+    ),
+    "Cartesian start inside the Earth": (
+        _cartesian([6.0e6, 0.0, 0.0], [0.0, 8.0e3, 0.0]),
+        "spacecraft[mms1].initial.cartesian: |r_m| = 6e+06 m, |v_m_per_s| = 8000 m/s: perigee radius",
+    ),
+    "Cartesian start at the origin": (
+        _cartesian([0.0, 0.0, 0.0], [0.0, 8.0e3, 0.0]),
+        "spacecraft[mms1].initial.cartesian: |r_m| = 0 m, |v_m_per_s| = 8000 m/s: perigee radius 0 m",
+    ),
+    "Cartesian start NaN": (
+        _cartesian([float("nan"), 0.0, 0.0], [0.0, 8.0e3, 0.0]),
+        "spacecraft[mms1].initial.cartesian.r_m[0]: nan: expected a finite number",
+    ),
+    "Cartesian start hyperbolic": (
+        _cartesian([7.0e6, 0.0, 0.0], [0.0, 12.0e3, 0.0]),
+        "spacecraft[mms1].initial.cartesian: |r_m| = 7e+06 m, |v_m_per_s| = 12000 m/s: not a closed orbit",
+    ),
+    "1 MN burn with Isp 1 s": (
+        _all(_set("spacecraft.0.burns.0.thrust_n", 1e6), _set("spacecraft.0.burns.0.isp_s", 1.0)),
+        "spacecraft[mms1].burns: burn M1 at 206130.0 s (1000000.0 N, isp_s 1.0): the burns so far use "
+        "1.315e+07 kg of propellant, the spacecraft's whole mass_kg 1140.0",
+    ),
+    "USO bias of 1e9 s": (
+        _set("uso_clock.bias0_s", 1e9),
+        "uso_clock.bias0_s: 1000000000.0: must be within +-1.0 s",
+    ),
 }
 
 
@@ -166,6 +230,68 @@ def test_malformed_yaml_gives_one_clear_error(tmp_path: Path, text: str, expecte
     bad.write_text(text)
     with pytest.raises(ConfigError, match="^" + re.escape(f"{bad}: {expected}")):
         load_scenario(bad)
+
+
+def _anchor_bomb() -> str:
+    """Nine levels of nine aliases: 9**9 values once expanded, from a 1-kB file."""
+    lines = ['l0: &l0 ["lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol", "lol"]']
+    lines += [f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]" for k in range(1, 9)]
+    return "\n".join(lines) + f"\ndescription: [{', '.join(['*l8'] * 9)}]\n"
+
+
+FILES = {  # id -> (file content, bytes or text, expected after "<file>: ")
+    "Latin-1": (b"name: x\ndescription: caf\xe9\n", "byte 24: 0xe9: not UTF-8 text (save the file as UTF-8)"),
+    "binary": (b"name: x\n\x00\x01\x02", "byte 8: 0x00: a binary file, not YAML text"),
+    "non-string key": ("name: x\n1: one\n", "malformed YAML: line 2, column 1: key 1 is not text"),
+    "unhashable key": (
+        "name: x\n? [a, b]\n: c\n",
+        "malformed YAML: line 2, column 3: a list as a key (field names are text)",
+    ),
+    "20 000-deep nesting": (
+        "a: " + "[" * 20000 + "]" * 20000 + "\n",
+        "malformed YAML: line 1, column 67: nested deeper than 64",
+    ),
+    "50 MB description": (
+        "name: x\ndescription: " + "x" * 50_000_000 + "\n",
+        "50000022 bytes: larger than 1048576 (not a configuration file?)",
+    ),
+    "billion-laughs anchors": (
+        _anchor_bomb(),
+        "malformed YAML: line 1, column 1: expands to more than 100000 values through its aliases",
+    ),
+}
+
+
+@pytest.mark.parametrize("content, expected", FILES.values(), ids=FILES.keys())
+def test_a_file_that_is_not_a_scenario_gives_one_clear_error(tmp_path: Path, content, expected: str) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_bytes(content if isinstance(content, bytes) else content.encode())
+    with pytest.raises(ConfigError) as err:
+        load_scenario(bad)
+    assert str(err.value).startswith(f"{bad}: {expected}")
+
+
+def test_a_fifo_a_device_or_a_directory_is_refused_without_reading_it(tmp_path: Path) -> None:
+    fifo = tmp_path / "scenario.yaml"
+    os.mkfifo(fifo)  # reading it would block forever: nobody writes
+    for path in (fifo, Path("/dev/zero"), tmp_path):
+        with pytest.raises(
+            ConfigError,
+            match="^" + re.escape(f"{path}: ") + "(not a regular file|cannot read: Is a directory)$",
+        ):
+            load_scenario(path)
+
+
+def test_a_burn_past_the_end_is_flown_in_part_with_a_warning(tmp_path: Path) -> None:
+    mapping = yaml.safe_load(GOOD.read_text())
+    mapping["spacecraft"][0]["burns"][1]["start_s"] = 518400.0 - 29.0
+    path = tmp_path / "late_burn.yaml"
+    path.write_text(yaml.dump(mapping, sort_keys=False))
+    assert load_scenario(path).warnings == (
+        f"{path}: spacecraft[mms1].burns: burn M2 ends at 518500.0 s, after the run's end (518400.0 s): "
+        "only its first 29 s are flown",
+    )
+    assert load_scenario(GOOD).warnings == ()
 
 
 def test_missing_file(tmp_path: Path) -> None:

@@ -63,6 +63,9 @@ TABLE5_CASES = {  # seed 000, Table 5: case -> (h0, h-2, q3, b1, b3)
 }
 
 
+BIAS_MAX_S = 1.0  # |bias0_s| limit
+
+
 @dataclass(frozen=True)
 class UsoClockParams:
     """Truth-clock parameters; defaults are seed 000 Table 4's truth values.
@@ -84,6 +87,11 @@ class UsoClockParams:
     b3: float = 2.0e-15  # s/s^2, umbra-event amplitude (eq. 2)
 
     def __post_init__(self) -> None:
+        # a receiver clock more than 1 s off GPS time is not tracking at all, and c * bias must keep the
+        # pseudorange's float64 resolution far below its noise (6e-8 m at 1 s, 64 m at 1e9 s)
+        require(
+            abs(self.bias0_s) <= BIAS_MAX_S, "uso_clock.bias0_s", self.bias0_s, f"within +-{BIAS_MAX_S} s"
+        )
         for name in ("h0", "h_minus2", "q3", "b2_s"):
             value = getattr(self, name)
             require(value >= 0.0, f"uso_clock.{name}", value, ">= 0")
