@@ -177,16 +177,17 @@ def load_mapping(path: str | Path, what: str) -> Fields:
 
 def output_directory(out: Path, what: str, option: str = "--out", hint: str = "") -> Path:
     """``out`` as a directory ``what`` can be written to, created if need be, before any work starts;
-    else a ConfigError naming the option and the path (``hint`` added to the line)."""
+    else a ConfigError naming the option (none for a default) and the path (``hint`` added to the line)."""
     out = Path(out)
+    named = f"{option} {out}" if option else str(out)
     if out.exists() and not out.is_dir():
-        raise ConfigError(f"{option} {out}: exists and is not a directory")
+        raise ConfigError(f"{named}: exists and is not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ConfigError(f"{option} {out}: cannot write {what} there: {exc.strerror}{hint}") from None
+        raise ConfigError(f"{named}: cannot write {what} there: {exc.strerror}{hint}") from None
     if not os.access(out, os.W_OK):
-        raise ConfigError(f"{option} {out}: cannot write {what} there: not writable{hint}")
+        raise ConfigError(f"{named}: cannot write {what} there: not writable{hint}")
     return out
 
 

@@ -41,11 +41,9 @@ def test_an_out_that_names_a_file(tmp_path: Path, command: list[str]) -> None:
     assert file.read_text() == "not a directory\n"
 
 
-@pytest.mark.parametrize(
+@pytest.mark.parametrize(  # --seed: tests/emulator/test_reliability.py
     "option, value, expected",
     [
-        ("--seed", "-1", "--seed -1: must be an integer in 0..9223372036854775807"),
-        ("--seed", str(2**63), f"--seed {2**63}: must be an integer in 0..9223372036854775807"),
         ("--stall-timeout", "-5", "--stall-timeout -5.0: must be >= 0 (0: never)"),
         ("--rate", "-1", "--rate -1.0: must be >= 0"),
         ("--domain", "999", "ROS domain 999: outside 0..232"),

@@ -48,9 +48,8 @@ def run(args: argparse.Namespace) -> int:
     except BagError as exc:
         raise UserError(str(exc)) from exc
     out = args.out or args.bag / "analysis"
-    output_directory(
-        out, "the analysis", hint="" if args.out else " (inside the bag, the default): give --out DIR"
-    )
+    hint = "" if args.out else " (inside the bag, the default): give --out DIR"
+    output_directory(out, "the analysis", "--out" if args.out else "", hint)
     report = analyze(
         bag,
         out,
