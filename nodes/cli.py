@@ -32,6 +32,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "lincov": ("nodes.ground.command", "ground OD covariance analysis (batch lincov, consider parameters)"),
     "analyze": ("nodes.analysis.analyze_command", "errors vs truth, requirement verdicts, report, plots"),
     "sweep": ("nodes.sweep.command", "run a sweep: cases x seeds, cached, local or on Dask; statistics"),
+    "budget": (
+        "nodes.sweep.budget_command",
+        "error budget: each error source's contribution to each requirement, sources switched on/off",
+    ),
 }
 
 

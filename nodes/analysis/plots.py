@@ -222,3 +222,32 @@ def bands(panels: Sequence[tuple[str, np.ndarray, np.ndarray]], title: str, path
     axes[-1, 0].set_xlabel("time from scenario start (h)")
     axes[0, 0].set_title(title, fontsize=10)
     return _save(fig, path, top=0.9)
+
+
+def stacked_bars(
+    labels: Sequence[str],
+    layers: Sequence[tuple[str, Sequence[float], object]],
+    ticks: Sequence[float],
+    threshold: float | None,
+    ylabel: str,
+    title: str,
+    path: Path,
+) -> Path:
+    """One stacked bar per label: ``layers`` (name, heights per label, colour) from the bottom up, a black
+    tick at ``ticks`` (e.g. the all-on value of an error budget), ``threshold`` as a dashed red line."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(max(9.0, 1.2 * len(labels) + 6.0), 4.8))
+    x = np.arange(len(labels))
+    bottom = np.zeros(len(labels))
+    for name, heights, colour in layers:
+        ax.bar(x, heights, bottom=bottom, color=colour, label=name, width=0.6)
+        bottom += np.asarray(heights, float)
+    ax.scatter(x, ticks, marker="_", s=900, color="k", zorder=3, label="all on")
+    if threshold is not None:
+        ax.axhline(threshold, color="tab:red", ls="--", lw=1, label="threshold")
+    ax.set_xticks(x, labels, rotation=20, ha="right")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title, fontsize=10)
+    ax.grid(alpha=0.3, axis="y")
+    ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+    return _save(fig, path, left=0.08, right=0.62, bottom=0.16, top=0.86)

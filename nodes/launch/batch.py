@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -63,11 +64,14 @@ def dependency_order(roles: list[str]) -> list[str]:
     return order
 
 
-def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
+def run_models(
+    scenario, spacecraft: str, seed: int | None = None, roles: Sequence[str] | None = None
+) -> BatchRun:
+    """Every spacecraft role's model (or only ``roles``, which must include their inputs' producers)."""
     seed = scenario.seed if seed is None else seed
     records: dict[str, list[Any]] = {contract.CLOCK.name: tick_times(scenario.duration_s)}
     seconds = {}
-    for role in dependency_order(list(contract.spacecraft_roles())):
+    for role in dependency_order(list(roles or contract.spacecraft_roles())):
         inputs = contract.inputs_of(role)
         events = sorted(
             ((_time(r), t.order, t.name, r) for t in inputs for r in records.get(t.name, ())),

@@ -64,11 +64,14 @@ class GeonsConfig:
     init_clock_bias_s: float = 3.0655e-3
     init_clock_drift: float = 0.0  # s/s
     init_clock_drift_rate: float = 0.0  # s/s^2
+    # false: the initial estimate is the truth (the covariance stays Table 3's, the draws are still made),
+    # the "initial errors off" run of an error budget (``navloop budget``)
+    initial_errors: bool = True
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "use_receiver_sigma":
+            if f.name in ("use_receiver_sigma", "initial_errors"):
                 if not isinstance(value, bool):
                     raise ValueError(f"geons config: field {f.name}: expected true/false, got {value!r}")
                 continue

@@ -34,12 +34,16 @@ def perturbed_initial_state(
 ) -> tuple[np.ndarray, np.ndarray]:
     """(x0, P0): truth (9,) in SI output units plus one Gaussian draw of the initial errors, and the
     matching covariance. With ``clock_from_table4`` the clock estimate is the configured initial clock
-    (Table 4, GEONS column) instead of perturbed truth; the covariance is the same."""
+    (Table 4, GEONS column) instead of perturbed truth; the covariance is the same. With
+    ``config.initial_errors`` false the estimate is the truth itself (the draw is still made, so the
+    generator is left as with the errors on)."""
     truth = np.asarray(truth, dtype=float)
     if truth.shape != (9,):
         raise ValueError(f"perturbed_initial_state: truth must have shape (9,), got {truth.shape}")
     sig = initial_sigmas(config)
     x0 = truth + sig * rng.standard_normal(9)
-    if clock_from_table4:
+    if not config.initial_errors:
+        x0 = truth.copy()
+    elif clock_from_table4:
         x0[6:] = [config.init_clock_bias_s, config.init_clock_drift, config.init_clock_drift_rate]
     return x0, np.diag(sig**2)
