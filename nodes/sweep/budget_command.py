@@ -4,12 +4,10 @@ on the sweep machinery: cached tasks, a local pool or Dask."""
 from __future__ import annotations
 
 import argparse
-import os
 from pathlib import Path
 
 from nodes.sweep.budget import METHODS, SOURCE_NAMES
-from nodes.sweep.engine import ENGINES, SCHEDULER_ENV
-from nodes.sweep.task import MODES
+from nodes.sweep.command import add_task_arguments
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -32,14 +30,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=float,
         help="hours of initial convergence left out (default: the scenario's analysis.settle_s, else 0)",
     )
-    parser.add_argument("--mode", choices=MODES, default="batch", help="batch (default, no ROS) or ros")
-    parser.add_argument("--engine", choices=ENGINES, default="local", help="where tasks run (default local)")
-    parser.add_argument(
-        "--scheduler", help=f"Dask scheduler address (default ${SCHEDULER_ENV}; none: a local cluster)"
-    )
-    parser.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="local workers (default: cores)"
-    )
+    add_task_arguments(parser)
     parser.add_argument("--no-plots", action="store_true", help="budget.json and budget.md only")
 
 

@@ -14,19 +14,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", type=Path, help="sweep file (see nodes/sweep/spec.py)")
     parser.add_argument("--out", type=Path, help="sweep directory (default: bags/sweeps/<sweep name>)")
     parser.add_argument("--seeds", type=int, help="run seeds 1..N (default: the sweep file's seeds)")
-    parser.add_argument(
-        "--mode",
-        choices=MODES,
-        default="batch",
-        help="batch: the models alone, no ROS (default); ros: the full emulation, navloop run per task",
-    )
-    parser.add_argument("--engine", choices=ENGINES, default="local", help="where tasks run (default local)")
-    parser.add_argument(
-        "--scheduler", help=f"Dask scheduler address (default ${SCHEDULER_ENV}; none: a local cluster)"
-    )
-    parser.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="local workers (default: cores)"
-    )
+    add_task_arguments(parser)
     parser.add_argument(
         "--dashboard",
         metavar="HOST:PORT",
@@ -48,6 +36,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "(default: navloop run)",
     )
     parser.add_argument("--no-plots", action="store_true", help="sweep.json and sweep.md only")
+
+
+def add_task_arguments(parser: argparse.ArgumentParser) -> None:
+    """How and where tasks run: --mode, --engine, --scheduler, --jobs (also ``navloop budget``'s)."""
+    parser.add_argument(
+        "--mode",
+        choices=MODES,
+        default="batch",
+        help="batch: the models alone, no ROS (default); ros: the full emulation, navloop run per task",
+    )
+    parser.add_argument("--engine", choices=ENGINES, default="local", help="where tasks run (default local)")
+    parser.add_argument(
+        "--scheduler", help=f"Dask scheduler address (default ${SCHEDULER_ENV}; none: a local cluster)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="local workers (default: cores)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
