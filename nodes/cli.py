@@ -16,6 +16,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "nodes.doctor.command",
         "check the ROS 2 environment and a loopback publish/subscribe round trip",
     ),
+    "env": ("nodes.doctor.env_command", "print the environment your own ROS 2 node needs to join a run"),
     "run": ("nodes.launch.command", "run a scenario: every node as its own process, recorded to a bag"),
     "replay": (
         "nodes.roles.replay.command",

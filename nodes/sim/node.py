@@ -12,6 +12,7 @@ to expect; the clock driver starts when every node has announced itself.
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import sys
@@ -24,7 +25,7 @@ from msgs_py.codec import Codec
 from msgs_py.contract import DIAGNOSTICS, PROGRESS, Topic, inputs_of, outputs_of, producer_of, progress_topic
 from msgs_py.records import Progress
 from nodes.errors import ConfigError, UserError
-from nodes.rosenv import init_rclpy
+from nodes.rosenv import create_node, init_rclpy
 from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
 
@@ -56,10 +57,9 @@ class SimNode:
     def __init__(self, args: Sequence[str] | None = None) -> None:
         self.inputs: tuple[Topic, ...] = inputs_of(self.role)
         self.outputs: tuple[Topic, ...] = outputs_of(self.role)
-        import rclpy
         from rclpy.parameter import Parameter
 
-        self.node = rclpy.create_node(
+        self.node = create_node(
             self.role, cli_args=list(args or []), parameter_overrides=[Parameter("use_sim_time", value=True)]
         )
         self.log = self.node.get_logger()
@@ -187,8 +187,9 @@ class SimNode:
         self.watermarks.on_progress(self._checked(self.codec.from_progress(msg)))
 
     def _checked(self, rec: Progress) -> Progress:
-        """Another run's record on our topics means two runs share a ROS domain: stop, say so."""
-        if rec.run != self.param["run_id"]:
+        """Another run's record on our topics means two runs share a ROS domain: stop, say so. A node
+        started by hand (no ``run_id``) belongs to whatever run it joins."""
+        if self.param["run_id"] and rec.run != self.param["run_id"]:
             raise ForeignRunError(
                 f"{self.name}: progress of {rec.node} from run {rec.run!r}, not this run {self.param['run_id']!r}: "
                 f"another navloop run uses ROS_DOMAIN_ID={os.environ.get('ROS_DOMAIN_ID', '0')}; give each its own"
@@ -257,8 +258,18 @@ class SimNode:
             self._flush_progress()
         from rclpy.duration import Duration
 
-        for pub in [*self.publishers.values(), self.progress_pub]:
-            pub.wait_for_all_acked(Duration(seconds=10))  # let the recorder have everything before we exit
+        # let the recorder have everything before we exit; note what some subscriber still lacks
+        self.unacked = [
+            pub.topic_name
+            for pub in [*self.publishers.values(), self.progress_pub]
+            if not pub.wait_for_all_acked(Duration(seconds=10))
+        ]
+
+
+def _say(text: str) -> None:
+    """To stderr (the node's log), if it can be written at all (not on a full disk)."""
+    with contextlib.suppress(OSError):
+        print(text, file=sys.stderr, flush=True)
 
 
 class Model(Protocol):
@@ -320,10 +331,13 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     except (KeyboardInterrupt, ExternalShutdownException):
         return 0
     except UserError as exc:
-        print(f"{cls.role}: {exc}", file=sys.stderr)
+        _say(f"{cls.role}: {exc}")
+        return 2
+    except SystemExit as exc:
+        _say(str(exc))
         return 2
     except Exception:
-        traceback.print_exc()
+        _say(traceback.format_exc().rstrip())
         return 1
     finally:
         if node is not None:
