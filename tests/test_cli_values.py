@@ -16,6 +16,7 @@ SCENARIO = ROOT / "scenarios" / "phase2b_30km_mms1.yaml"
 COMMANDS = {
     "run": ["run", str(SCENARIO)],
     "sweep": ["sweep", str(ROOT / "scenarios" / "sweeps" / "table5_clock.yaml")],
+    "budget": ["budget", str(SCENARIO)],
     "lincov": ["lincov", str(ROOT / "scenarios" / "lincov" / "first_perigee_raise.yaml")],
     "analyze": ["analyze", str(ROOT / "bags")],
 }

@@ -37,6 +37,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     import time
 
+    from nodes.config import output_directory
     from nodes.errors import UserError
     from nodes.sweep.budget import budget_plan, select_sources
     from nodes.sweep.budget_report import summarize
@@ -54,8 +55,7 @@ def run(args: argparse.Namespace) -> int:
     seeds = list(range(1, args.seeds + 1)) if args.seeds else None
     plan = budget_plan(args.scenario, seeds, args.settle_h, sources, args.method)
     sweep = plan.sweep
-    out = args.out or Path("bags") / "budgets" / sweep.base["name"]
-    out.mkdir(parents=True, exist_ok=True)
+    out = output_directory(args.out or Path("bags") / "budgets" / sweep.base["name"], "the budget")
     tasks = make_tasks(sweep, args.mode)
     write_case_scenarios(sweep, out)
     start = time.monotonic()
