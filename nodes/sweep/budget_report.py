@@ -87,18 +87,29 @@ def _verdicts(outcomes: Sequence[Outcome], table: Mapping, plan: Plan) -> dict[s
         row = table.get(vid, {}).get(WORST) or next(iter(table.get(vid, {}).values()), None)
         if not entry["failing"] or row is None:
             continue
+        threshold = QUANTITY[vid].threshold
         contrib = row["alone"] or row["without"]
         positive = sum(c * c for c in contrib.values() if c > 0) + row["floor"] ** 2
         for name, c in sorted(contrib.items(), key=lambda kv: -kv[1]):
             if c > 0:
+                alone = (row["floor"] ** 2 + c * c) ** 0.5  # the source on alone, as run
                 entry["driven_by"].append(
                     {
                         "source": name,
                         "label": labels[name],
                         "contribution": c,
                         "variance_share": c * c / positive,
+                        "fails_alone": None if not row["alone"] else alone > threshold,
                     }
                 )
+        if row["without"]:
+            name = max(row["without"], key=row["without"].get)
+            d = row["without"][name]
+            left = max(row["all_on"] ** 2 - d * abs(d), 0.0) ** 0.5  # the value with it switched off
+            entry["largest_reduction"] = {
+                "source": name, "label": labels[name], "contribution": d, "without": left,
+                "passes_without": left <= threshold,
+            }  # fmt: skip
     return out
 
 
@@ -197,6 +208,13 @@ def _failing_md(s: Mapping[str, Any]) -> list[str]:
             ]
             text += f"; driven by {parts[0]}" + (f", then {', '.join(parts[1:])}" if parts[1:] else "")
             text += " of the worst value's one-at-a-time variance"
+            alone = [d["label"] for d in v["driven_by"] if d["fails_alone"]]
+            if alone:
+                text += f"; on alone, {', '.join(alone)} already fail{'s' if len(alone) == 1 else ''} it"
+        r = v.get("largest_reduction")
+        if v["failing"] and r:
+            verdict = "would pass" if r["passes_without"] else "still fails"
+            text += f"; switching off {r['label']} lowers it most, to {r['without']:.4g} {q.unit} ({verdict})"
         lines.append(text)
     return [*lines, ""]
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -156,3 +157,46 @@ def test_navloop_budget_command(tmp_path):
         [*cmd[:5], "--sources", "noise,typo"], capture_output=True, text=True, env=env(), cwd=REPO
     )
     assert bad.returncode == 2 and "typo" in bad.stderr and "Traceback" not in bad.stderr
+
+
+def test_summary_names_the_driver_of_a_failing_verdict(tmp_path):
+    """budget.json/.md from made-up task reports: the clock requirement fails on the all-on run; on alone
+    the initial error fails it, switched off it passes."""
+    from nodes.sweep.budget import SOURCES, budget_plan
+    from nodes.sweep.budget_report import summarize
+    from nodes.sweep.run import Outcome, make_tasks
+    from nodes.sweep.task import TaskResult
+    from tests.sweep.sweep_helpers import SHORT
+
+    sources = [s for s in SOURCES if s.name in ("noise", "initial")]
+    plan = budget_plan(SHORT, None, None, sources, "both")
+    clock_us = {ALL: 500.0, NONE: 1.0, "only:noise": 30.0, "only:initial": 499.0, "without:noise": 499.1,
+                "without:initial": 31.0}  # fmt: skip
+
+    def report(case: str) -> dict:
+        value = clock_us[case] * 1e-6
+        mx = {"clock_bias_s": {"value": value}, "pos_rss_m": {"value": clock_us[case]}}
+        return {
+            "spacecraft": {"mms1": {"max": mx}},
+            "pairs": {},
+            "predictions": [],
+            "verdicts": [{"id": "clock_bias", "passed": value <= 325e-6, "where": "mms1"}],
+        }
+
+    outcomes = [
+        Outcome(t, TaskResult(t.key, t.case, t.seed, t.mode, report(t.case), {}))
+        for t in make_tasks(plan.sweep, "batch")
+    ]
+    s = summarize(
+        plan, outcomes, tmp_path, {"method": "both", "mode": "batch", "engine": "local"}, plots=False
+    )
+    v = s["verdicts"]["clock_bias"]
+    assert v["failing"] and v["driven_by"][0]["source"] == "initial" and v["driven_by"][0]["fails_alone"]
+    assert v["driven_by"][1]["source"] == "noise" and not v["driven_by"][1]["fails_alone"]
+    assert v["largest_reduction"]["source"] == "initial" and v["largest_reduction"]["passes_without"]
+    assert v["largest_reduction"]["without"] == pytest.approx(31.0)
+    row = s["budget"]["clock_bias"]["mms1"]
+    assert row["rss_alone"] == pytest.approx(math.sqrt(30.0**2 + 499.0**2 - 1.0))
+    md = (tmp_path / "budget.md").read_text()
+    assert "driven by initial errors" in md and "to 31 µs (would pass)" in md
+    assert json.loads((tmp_path / "budget.json").read_text())["schema"] == "navloop-budget/1"
