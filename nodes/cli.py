@@ -33,6 +33,10 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     "lincov": ("nodes.ground.command", "ground OD covariance analysis (batch lincov, consider parameters)"),
     "analyze": ("nodes.analysis.analyze_command", "errors vs truth, requirement verdicts, report, plots"),
     "sweep": ("nodes.sweep.command", "run a sweep: cases x seeds, cached, local or on Dask; statistics"),
+    "budget": (
+        "nodes.sweep.budget_command",
+        "error budget: each error source's contribution to each requirement, sources switched on/off",
+    ),
 }
 
 
@@ -53,6 +57,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(importlib.import_module(args._module).run(args) or 0)
     except UserError as exc:
         print(f"navloop {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path the user named that cannot be used: one line, not a traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"navloop {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"navloop {args.command}: interrupted", file=sys.stderr)
