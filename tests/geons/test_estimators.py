@@ -14,6 +14,7 @@ import pytest
 import yaml
 from geons_oracle import PointMass
 from geons_sim import RE, elliptic_state, measurement_sets, truth_arc
+from progress_wait import navloop_env
 
 from msgs_py.records import AveragedAcceleration
 from nodes.astro.constants import C_LIGHT
@@ -110,7 +111,7 @@ def test_the_emulator_runs_the_plain_ekf_and_its_bag_analyses(tmp_path: Path) ->
         str(out),
         "--quiet",
     ]
-    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
+    res = subprocess.run(cmd, capture_output=True, text=True, timeout=600, env=navloop_env())
     assert res.returncode == 0, res.stdout + res.stderr
     bag = read_bag(out, jobs=1)
     assert yaml.safe_load(yaml.safe_dump(bag.scenario))["onboard"]["estimator"] == "ekf"
