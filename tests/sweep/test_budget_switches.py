@@ -21,7 +21,7 @@ import yaml
 from msgs_py import contract
 from nodes.astro.constants import C_LIGHT
 from nodes.launch.batch import run_models
-from nodes.roles.geons.model import build_filter
+from nodes.roles.geons.model import build_estimator
 from nodes.scenario import parse_scenario
 from nodes.sweep.budget import ALL, NONE, SOURCES, budget_cases, budget_plan, switch_overrides
 from nodes.sweep.spec import Case, case_scenario
@@ -134,7 +134,7 @@ def test_all_off_averages_clock_and_initial_state_are_the_truth():
             p.drift_rate0,
         ]
         np.testing.assert_allclose(r.clock, expected, rtol=1e-12, atol=1e-20)
-    f = build_filter(scenario, "mms1", 7)
+    f = build_estimator(scenario, "mms1", 7)
     truth = np.concatenate([scenario.spacecraft[0].initial_state, [p.bias0_s, p.drift0, p.drift_rate0]])
     np.testing.assert_allclose(f.x * f.layout.to_output, truth, rtol=1e-15, atol=0)  # internal units
 
@@ -165,8 +165,8 @@ def test_switches_leave_the_other_sources_draws_unchanged():
             a, b = (np.array([r.accel for r in x.records[contract.GNC_ACCEL.name]]) for x in (base, other))
             np.testing.assert_array_equal(a, b, err_msg=name)
         if name != "initial":
-            x0 = build_filter(scenario, "mms1", 7).x
-            np.testing.assert_array_equal(x0, build_filter(run(("without",))[0], "mms1", 7).x, err_msg=name)
+            x0 = build_estimator(scenario, "mms1", 7).x
+            np.testing.assert_array_equal(x0, build_estimator(run(("without",))[0], "mms1", 7).x, err_msg=name)
     # the pseudorange errors add: source X's share is the same whether source Y is on or off
     for x, y in itertools.combinations(MEASUREMENT, 2):
         pr = {k: np.concatenate([s.points["pseudorange"] for s in pseudoranges(run(("without", *k))[1])])
