@@ -6,7 +6,9 @@ velocities (N, 3), EME2000, m and m/s, at model time t (GPS seconds since the sc
 
 Time-dependent quantities (Earth orientation, Sun and Moon) are tabulated over chunks of the timeline
 on first use and interpolated, so one evaluation costs a few array operations; their values at the
-last time are kept (an RK4 step has three distinct stage times). One spacecraft (N = 1: the onboard
+last time are kept (an RK4 step has three distinct stage times). The tables are shared by the force
+models of a process and keep the values they gave (``_Kept``): the runs of a Monte Carlo worker, seeds
+and cases of one scenario, ask for the same stage times again. One spacecraft (N = 1: the onboard
 filter, a single truth spacecraft) takes ``accel_and_jacobian_one``, the same sums in Python floats
 around the gravity field, because numpy's per-call overhead dominates at that size.
 """
@@ -14,6 +16,8 @@ around the gravity field, because numpy's per-call overhead dominates at that si
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
@@ -100,6 +104,43 @@ class _Chunks:
             self._lo, self._hi = lo, lo + self._chunk + 2 * 86400.0
             self._obj = self._build(self._lo, self._hi)
         return self._obj
+
+
+TABLES_KEPT = 8  # shared time tables per kind (a chunk of one epoch's timeline each)
+VALUES_KEPT = 100_000  # values a shared table keeps (a 6-day onboard run asks for ~35 000 stage times)
+_tables: OrderedDict[tuple, _Kept] = OrderedDict()
+_tables_lock = threading.Lock()
+
+
+class _Kept:
+    """A table's value at model time t (``value(t)``, an array), kept per t as a read-only array."""
+
+    def __init__(self, value) -> None:
+        self._value, self._values = value, {}
+
+    def __call__(self, t: float) -> np.ndarray:
+        out = self._values.get(t)
+        if out is None:
+            out = self._value(t)
+            out.flags.writeable = False
+            if len(self._values) < VALUES_KEPT:
+                self._values[t] = out
+        return out
+
+
+def _shared_table(key: tuple, build) -> _Kept:
+    """The table ``key`` of this process (``build()`` gives its value function on first use)."""
+    with _tables_lock:
+        kept = _tables.get(key)
+        if kept is not None:
+            _tables.move_to_end(key)
+            return kept
+    kept = _Kept(build())
+    with _tables_lock:
+        kept = _tables.setdefault(key, kept)
+        while len(_tables) > TABLES_KEPT * 2:  # rotation and ephemeris tables
+            _tables.popitem(last=False)
+    return kept
 
 
 class _Time:
@@ -304,31 +345,32 @@ class ForceModel:
         if config.srp:
             self.terms.append(SolarRadiationPressure(config.shadow))
         self._add_one = tuple(t.add_one for t in self.terms)
-        build = (
-            (lambda lo, hi: earth_rotation)
-            if earth_rotation
-            else (lambda lo, hi: EarthRotation(epoch, (lo, hi)))
-        )
+
+        def rotation_table(lo: float, hi: float) -> _Kept:
+            return _shared_table(("rotation", epoch, lo, hi), lambda: EarthRotation(epoch, (lo, hi)).matrix)
+
+        def ephemeris_table(lo: float, hi: float) -> _Kept:
+            key = ("ephemeris", epoch, lo, hi, config.ephemeris)
+            return _shared_table(key, lambda: SunMoonTable(epoch, lo, hi, config.ephemeris).at)
+
+        build = (lambda lo, hi: earth_rotation.matrix) if earth_rotation else rotation_table
         self._rotation = _Chunks(build, chunk_s)
         needs_sun = config.srp or config.drag == "harris_priester" or "sun" in config.third_bodies
         needs_ephem = needs_sun or "moon" in config.third_bodies
-        self._ephem = (
-            _Chunks(lambda lo, hi: SunMoonTable(epoch, lo, hi, config.ephemeris), chunk_s)
-            if needs_ephem
-            else None
-        )
+        self._ephem = _Chunks(ephemeris_table, chunk_s) if needs_ephem else None
         self._tt = _Time()
         index = [THIRD_BODIES.index(b) for b in config.third_bodies]
         self._body_slots = [(_GM[b], 3 * i) for b, i in zip(config.third_bodies, index, strict=True)]
 
     # -- pieces ---------------------------------------------------------------------------------
     def sun_moon(self, t: float) -> np.ndarray:
-        """(6,) geocentric Sun then Moon position at model time t, EME2000, m (from this model's ephemeris)."""
-        return self._ephem.get(t).at(t)
+        """(6,) geocentric Sun then Moon position at model time t, EME2000, m (from this model's ephemeris;
+        a read-only array)."""
+        return self._ephem.get(t)(t)
 
     def rotation(self, t: float) -> np.ndarray:
-        """EME2000 -> Earth-fixed rotation matrix at model time t."""
-        return self._rotation.get(t).matrix(t)
+        """EME2000 -> Earth-fixed rotation matrix at model time t (read-only unless ``earth_rotation``)."""
+        return self._rotation.get(t)(t)
 
     def _time_terms(self, t: float) -> _Time:
         tt = self._tt

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from itertools import repeat
 from typing import Any
 
 from msgs_py import contract
@@ -46,8 +47,16 @@ class BatchRun:
         return series_of_records(name, self.records)
 
 
-def _time(record: Any) -> float:
-    return record if isinstance(record, float) else record.t  # /clock's record is the time itself
+def _events(inputs, records: dict[str, list[Any]]) -> list[tuple[float, str, Any]]:
+    """The (time, topic name, record) of every input, by time and at equal times in the contract's order
+    (a stable sort: publication order within a topic)."""
+    events, keys = [], []
+    for topic in inputs:
+        recs = records.get(topic.name, [])
+        times = recs if topic.name == contract.CLOCK.name else [r.t for r in recs]  # /clock: the times
+        events += zip(times, repeat(topic.name), recs)
+        keys += zip(times, repeat(topic.order))
+    return [events[i] for i in sorted(range(len(keys)), key=keys.__getitem__)]
 
 
 def dependency_order(roles: list[str]) -> list[str]:
@@ -68,14 +77,10 @@ def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
     records: dict[str, list[Any]] = {contract.CLOCK.name: tick_times(scenario.duration_s)}
     seconds = {}
     for role in dependency_order(list(contract.spacecraft_roles())):
-        inputs = contract.inputs_of(role)
-        events = sorted(
-            ((_time(r), t.order, t.name, r) for t in inputs for r in records.get(t.name, ())),
-            key=lambda e: e[:2],  # stable: publication order within a topic
-        )
+        events = _events(contract.inputs_of(role), records)
         t0 = time.perf_counter()
         model = SPACECRAFT_ROLES[role].model_class()(scenario, spacecraft, seed)
-        outputs = model.step([(t, name, r) for t, _, name, r in events], math.inf)
+        outputs = model.step(events, math.inf)
         seconds[role] = time.perf_counter() - t0
         for name, record in outputs:
             records.setdefault(name, []).append(record)

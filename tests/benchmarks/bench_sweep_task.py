@@ -5,6 +5,10 @@ of its estimates (report, compact time series, estimator digest), in this proces
 (``nodes.sweep.task.run_task`` pieces). Prints wall and CPU seconds of each part; the models' own split
 comes from ``BatchRun.seconds``. Target (issue 13): <= 4 s CPU per task.
 
+Run k uses seed N + k, as a worker runs its tasks one after the other: run 1's "models" are a worker's
+first task (it propagates the truth orbit and fills the shared time tables), everything after them is
+a worker's next tasks.
+
     python tests/benchmarks/bench_sweep_task.py [SCENARIO] [--seed N] [--repeat R]
 """
 
@@ -43,16 +47,17 @@ def main() -> None:
     args = p.parse_args()
     mapping = yaml.safe_load(Path(args.scenario).read_text())
     scenario = load_scenario(args.scenario)
-    task = Task("bench", "bench", args.seed, "batch", mapping, 1.0, code_version())
     print(f"{scenario.name}: {scenario.duration_s / 86400:.2f} days, {len(scenario.names)} spacecraft, "
           f"seed {args.seed}; load average {os.getloadavg()[0]:.1f}")  # fmt: skip
     for k in range(args.repeat):
-        run, w_models, c_models = timed(run_models, scenario, scenario.names[0], args.seed)
+        seed = args.seed + k
+        task = Task("bench", "bench", seed, "batch", mapping, 1.0, code_version())
+        run, w_models, c_models = timed(run_models, scenario, scenario.names[0], seed)
         split = ", ".join(f"{m} {s:.2f}" for m, s in run.seconds.items())
         bag, w_task_models, c_task_models = timed(task_module.batch_bag, task)
         result, w_analysis, c_analysis = timed(task_module._result, task, bag)
         print(
-            f"run {k + 1}: models {c_models:.2f} s CPU ({w_models:.2f} s wall; {split} s wall); "
+            f"run {k + 1} (seed {seed}): models {c_models:.2f} s CPU ({w_models:.2f} s wall; {split} s wall); "
             f"task = models {c_task_models:.2f} s CPU + analysis {c_analysis:.2f} s CPU "
             f"= {c_task_models + c_analysis:.2f} s CPU ({w_task_models + w_analysis:.2f} s wall); "
             f"{len(result.series[f'{scenario.names[0]}/t'])} estimates"

@@ -2,9 +2,15 @@
 
 The orbit comes from the truth propagator (dense output, so any output step costs nothing extra);
 the clock from the USO model with its umbra events placed where the true orbit is in the Earth's umbra.
+The propagated orbit depends on no random stream: a process that runs several seeds or cases of one
+orbit (a Monte Carlo worker) propagates it once (``truth_orbit``).
 """
 
 from __future__ import annotations
+
+import pickle
+import threading
+from collections import OrderedDict
 
 import numpy as np
 
@@ -16,6 +22,28 @@ from nodes.roles.truth_world.uso_clock import UsoClockParams, UsoTruthClock, umb
 
 SHADOW_SAMPLE_S = 10.0  # umbra boundaries are located to this resolution
 SUN_CHUNK_S = 3600.0  # one Sun position per hour of shadow samples (the Sun moves 0.04 deg per hour)
+ORBITS_KEPT = 8  # propagated orbits a process keeps (a formation's four, for two truth configurations)
+_orbits: OrderedDict[bytes, TruthPropagator] = OrderedDict()
+_orbits_lock = threading.Lock()
+
+
+def truth_orbit(scenario, sc) -> TruthPropagator:
+    """Spacecraft ``sc``'s truth orbit propagated over the scenario, shared within this process by every
+    run with the same epoch, truth force model, initial state, properties, burns and duration (compared
+    by their pickled bytes: floats by their bits; once propagated, the propagator is only read)."""
+    inputs = (scenario.epoch, scenario.truth_force_model, sc.initial_state, sc.properties, sc.burns)
+    key = pickle.dumps((*inputs, scenario.duration_s))
+    with _orbits_lock:
+        if key in _orbits:
+            _orbits.move_to_end(key)
+            return _orbits[key]
+    propagator = TruthPropagator(scenario.epoch, scenario.truth_force_model, [sc])
+    propagator.propagate(scenario.duration_s)
+    with _orbits_lock:
+        _orbits[key] = propagator
+        while len(_orbits) > ORBITS_KEPT:
+            _orbits.popitem(last=False)
+    return propagator
 
 
 class TruthWorld:
@@ -25,8 +53,7 @@ class TruthWorld:
         self.scenario = scenario
         self.sc = scenario.spacecraft_named(spacecraft)
         seed = scenario.seed if seed is None else seed
-        self.propagator = TruthPropagator(scenario.epoch, scenario.truth_force_model, [self.sc])
-        self.propagator.propagate(scenario.duration_s)
+        self.propagator = truth_orbit(scenario, self.sc)
         params: UsoClockParams = scenario.model_params(spacecraft, "uso_clock")
         self.umbra = self._umbra_intervals()
         self.uso = UsoTruthClock(params, component_rng(seed, spacecraft, "uso_clock"), self.umbra)
