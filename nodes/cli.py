@@ -16,6 +16,7 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
         "nodes.doctor.command",
         "check the ROS 2 environment and a loopback publish/subscribe round trip",
     ),
+    "env": ("nodes.doctor.env_command", "print the environment your own ROS 2 node needs to join a run"),
     "run": ("nodes.launch.command", "run a scenario: every node as its own process, recorded to a bag"),
     "replay": (
         "nodes.roles.replay.command",
@@ -52,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
         return int(importlib.import_module(args._module).run(args) or 0)
     except UserError as exc:
         print(f"navloop {args.command}: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:  # a path the user named that cannot be used: one line, not a traceback
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"navloop {args.command}: {where}{exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"navloop {args.command}: interrupted", file=sys.stderr)

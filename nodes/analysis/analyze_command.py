@@ -38,12 +38,18 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--predict-every-h: must be > 0, got {args.predict_every_h}")
     if not args.settle_h >= 0:
         raise UserError(f"--settle-h: must be >= 0, got {args.settle_h}")
+    from nodes.config import output_directory
+
+    if args.out:  # before the bag is read: a bad --out fails at once
+        output_directory(args.out, "the analysis")
     start = time.perf_counter()
     try:
         bag = read_bag(args.bag, jobs=args.jobs)
     except BagError as exc:
         raise UserError(str(exc)) from exc
     out = args.out or args.bag / "analysis"
+    hint = "" if args.out else " (inside the bag, the default): give --out DIR"
+    output_directory(out, "the analysis", "--out" if args.out else "", hint)
     report = analyze(
         bag,
         out,

@@ -16,7 +16,7 @@ import sys
 import time
 from dataclasses import dataclass
 
-from nodes.rosenv import child_env, init_rclpy
+from nodes.rosenv import child_env, create_node, init_rclpy
 
 PING, PONG = "navloop_doctor/ping", "navloop_doctor/pong"
 
@@ -27,6 +27,7 @@ class SelfTestResult:
     reason: str = ""
     round_trips_ms: tuple[float, ...] = ()
     discovery_s: float = float("nan")
+    sockets: tuple[str, ...] = ()  # IPv4/IPv6 sockets the two processes held during the exchange
 
     @property
     def median_ms(self) -> float:
@@ -45,7 +46,7 @@ def _echo(namespace: str) -> int:
     from std_msgs.msg import Header
 
     init_rclpy()
-    node = rclpy.create_node("navloop_doctor_echo", namespace=namespace)
+    node = create_node("navloop_doctor_echo", namespace=namespace)
     pub = node.create_publisher(Header, PONG, _reliable_qos())
     node.create_subscription(Header, PING, pub.publish, _reliable_qos())
     with contextlib.suppress(Exception):  # ended by a signal: nothing to report
@@ -69,7 +70,7 @@ def run_selftest(
     )
     context = rclpy.Context()
     init_rclpy(context=context)
-    node = rclpy.create_node("navloop_doctor", namespace=namespace, context=context)
+    node = create_node("navloop_doctor", namespace=namespace, context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     executor.add_node(node)
     received: dict[int, float] = {}
@@ -78,7 +79,15 @@ def run_selftest(
     )
     pub = node.create_publisher(Header, PING, _reliable_qos())
     try:
-        return _exchange(node, executor, pub, received, child, n_pings, timeout_s)
+        result = _exchange(node, executor, pub, received, child, n_pings, timeout_s)
+        from nodes.doctor.procnet import inet_sockets
+
+        result.sockets = tuple(
+            f"{who} {sock}"
+            for who, pid in (("doctor", os.getpid()), ("echo", child.pid))
+            for sock in inet_sockets(pid)
+        )
+        return result
     finally:
         child.terminate()
         try:
@@ -129,7 +138,9 @@ def main() -> int:
     if args.echo:
         return _echo(args.echo)
     result = run_selftest(args.pings)
-    print(f"ok={result.ok} median_rtt_ms={result.median_ms:.3f} reason={result.reason}")
+    print(
+        f"ok={result.ok} median_rtt_ms={result.median_ms:.3f} inet_sockets={len(result.sockets)} reason={result.reason}"
+    )
     return 0 if result.ok else 1
 
 

@@ -211,14 +211,12 @@ def _ros_bag(task: Task, tmp: Path):
 def run_child(cmd: list[str], log: Path, env: dict[str, str]) -> int:
     """Run ``cmd`` to its end, output to ``log``. If this process is interrupted (Ctrl-C, a stopping
     worker), the child gets SIGINT (the launcher then closes its bag and stops its nodes) before we go;
-    it also gets SIGTERM should this process die (so a killed worker leaves no run behind)."""
-    from nodes.launch.supervisor import die_with_parent
+    it also gets SIGTERM should this process die (so a killed worker leaves no run behind), also when
+    this is a worker thread that ends (``nodes.launch.children``)."""
+    from nodes.launch.children import spawn
 
     with log.open("ab") as out:
-        proc = subprocess.Popen(
-            cmd, stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True,
-            preexec_fn=die_with_parent,
-        )  # fmt: skip
+        proc = spawn(cmd, stdout=out, stderr=subprocess.STDOUT, env=env, start_new_session=True)
     try:
         return proc.wait()
     except BaseException:
