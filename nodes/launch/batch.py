@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from itertools import repeat
 from typing import Any
@@ -72,11 +73,14 @@ def dependency_order(roles: list[str]) -> list[str]:
     return order
 
 
-def run_models(scenario, spacecraft: str, seed: int | None = None) -> BatchRun:
+def run_models(
+    scenario, spacecraft: str, seed: int | None = None, roles: Sequence[str] | None = None
+) -> BatchRun:
+    """Every spacecraft role's model (or only ``roles``, which must include their inputs' producers)."""
     seed = scenario.seed if seed is None else seed
     records: dict[str, list[Any]] = {contract.CLOCK.name: tick_times(scenario.duration_s)}
     seconds = {}
-    for role in dependency_order(list(contract.spacecraft_roles())):
+    for role in dependency_order(list(roles or contract.spacecraft_roles())):
         events = _events(contract.inputs_of(role), records)
         t0 = time.perf_counter()
         model = SPACECRAFT_ROLES[role].model_class()(scenario, spacecraft, seed)
