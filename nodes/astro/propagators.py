@@ -30,7 +30,9 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from nodes.astro import srp
-from nodes.astro.forces import ForceModel, ForceModelConfig
+from nodes.astro.constants import EARTH_SHADOW_RADIUS
+from nodes.astro.forces import _DRAG_CEILING_RADIUS2, _TERMINATOR_MARGIN, ForceModel, ForceModelConfig
+from nodes.astro.srp import P_D2
 
 if TYPE_CHECKING:
     from nodes.astro.maneuvers import FiniteBurn
@@ -43,6 +45,7 @@ TRUTH_RTOL = 1e-13
 TRUTH_ATOL_POS = 1e-7
 TRUTH_ATOL_VEL = 1e-10
 _EYE6 = np.eye(6)
+_ZERO3 = np.zeros(3)
 
 
 @dataclass
@@ -287,6 +290,48 @@ def rk4_step(derivs, t: float, y: np.ndarray, h: float, *args) -> np.ndarray:
     return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
 
+class _KernelStep:
+    """``OnboardDynamics.rk4_step`` by the compiled kernel (``nodes.astro.onboard_kernel``), for a force
+    model it covers: a Chebyshev-evaluated gravity field and any of third bodies, drag, SRP."""
+
+    def __init__(self, fm: ForceModel, cr_am: float) -> None:
+        from nodes.astro import onboard_kernel
+
+        plan = fm.gravity.field._plan(2)
+        self.fm, self._step = fm, onboard_kernel.step
+        self._grav = (plan.chebyshev, plan.rows_ri, plan.n.astype(np.int64), plan.m.astype(np.int64))
+        self._radius = fm.gravity.field.radius
+        self._cr_am = cr_am if fm.config.srp else 0.0
+        drag2 = _DRAG_CEILING_RADIUS2 if fm.config.drag is not None else 0.0
+        shadow = 1.0 if fm.config.srp and fm.config.shadow else 0.0
+        self._limits = np.array([drag2, _TERMINATOR_MARGIN, EARTH_SHADOW_RADIUS, shadow])
+        self._n_bodies = len(fm.config.third_bodies)
+
+    @classmethod
+    def of(cls, fm: ForceModel, cr_am: float) -> _KernelStep | None:
+        field = fm.gravity.field
+        return cls(fm, cr_am) if field is not None and field._plan(2).chebyshev is not None else None
+
+    def __call__(self, t: float, x6: np.ndarray, h: float, a_extra: np.ndarray | None) -> np.ndarray | None:
+        Rs = np.empty((3, 3, 3))
+        bodies = np.empty((3, self._n_bodies, 5))
+        suns = np.zeros((3, 6))
+        for i, s in enumerate((t, t + 0.5 * h, t + h)):
+            tt = self.fm._time_terms(s)
+            Rs[i] = tt.R
+            if self._n_bodies:
+                bodies[i] = tt.bodies
+            if tt.sun is not None:
+                suns[i, :3], suns[i, 3:] = tt.sun, tt.sun_unit
+        Y = np.empty((6, 7))
+        extra = _ZERO3 if a_extra is None else a_extra
+        ok = self._step(
+            np.asarray(x6, float), float(h), Rs, bodies, suns, self._cr_am, P_D2, extra, *self._grav,
+            self._radius, self._limits, Y,
+        )  # fmt: skip
+        return Y if ok else None
+
+
 class OnboardDynamics:
     """The onboard filter's dynamics: fixed-step RK4 of the state and its 6x6 STM.
 
@@ -303,6 +348,7 @@ class OnboardDynamics:
         self.props, self.epoch = spacecraft_props, epoch
         self._cd_am = spacecraft_props.cd * spacecraft_props.drag_area_m2 / spacecraft_props.mass_kg
         self._cr_am = spacecraft_props.cr * spacecraft_props.srp_area_m2 / spacecraft_props.mass_kg
+        self._kernel = _KernelStep.of(self.force_model, self._cr_am)
 
     def _derivs(self, t: float, Y: np.ndarray, a_extra) -> np.ndarray:
         """d/dt of Y = [x | Phi] (6 x 7): [[v | Phi_v], [a | G Phi_r + Dv Phi_v]]."""
@@ -320,11 +366,13 @@ class OnboardDynamics:
         ``a_extra``: an EME2000 acceleration (m/s^2) held constant over the step (e.g. the
         accelerometer's 10-s average), added to the modelled forces.
         """
-        Y = np.empty((6, 7))
-        Y[:, 0] = x6
-        Y[:, 1:] = _EYE6
         a_extra = None if a_extra is None else np.asarray(a_extra, float)
-        Y = rk4_step(self._derivs, t, Y, dt, a_extra)
+        Y = self._kernel(t, x6, dt, a_extra) if self._kernel else None
+        if Y is None:  # no kernel for this force model, or a stage with drag or in possible shadow
+            Y = np.empty((6, 7))
+            Y[:, 0] = x6
+            Y[:, 1:] = _EYE6
+            Y = rk4_step(self._derivs, t, Y, dt, a_extra)
         return Y[:, 0].copy(), np.ascontiguousarray(Y[:, 1:])
 
     def propagate(self, t0: float, x0: np.ndarray, t1: float, step: float = 30.0):

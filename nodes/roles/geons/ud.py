@@ -7,12 +7,14 @@ Estimation*, 1977): P = U·D·Uᵀ with U unit upper triangular and D diagonal (
   orthogonalisation (Thornton), never forming P.
 
 The arrays are updated in place where the docstring says so: the filter's hot loop runs these tens of
-thousands of times and allocation is a large share of their cost.
+thousands of times and allocation is a large share of their cost. The time update, once per filter
+step, is compiled (numba; a fixed summation order, so it agrees with a numpy evaluation to rounding).
 """
 
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
 
 def ud_factor(P: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -80,19 +82,45 @@ def thornton_update(
     Modified weighted Gram–Schmidt on the rows of W = [Φ·U, G] with weights [d, q], last row first.
     G is (n, m) and q (m,) ≥ 0. Returns new (U, d); the inputs are not modified.
     """
-    n = d.size
-    W = np.concatenate((phi @ U, G), axis=1)
+    f = np.ascontiguousarray
+    return _thornton(f(U, float), f(d, float), f(phi, float), f(G, float), f(q, float))
+
+
+@njit(cache=True)
+def _thornton(U, d, phi, G, q):
+    """``thornton_update``, compiled: its hot loop runs at every filter step, where numpy's per-call
+    overhead was most of its cost (sums in a fixed order; rounding differs from the BLAS products)."""
+    n, m = d.size, G.shape[1]
+    W = np.empty((n, n + m))  # rows [phi U, G], weights [d, q]
+    for i in range(n):
+        for k in range(n):
+            s = 0.0
+            for l in range(n):
+                s += phi[i, l] * U[l, k]
+            W[i, k] = s
+        for k in range(m):
+            W[i, n + k] = G[i, k]
     w = np.concatenate((d, q))
     U_new = np.eye(n)
     d_new = np.empty(n)
+    c = np.empty(n + m)
     for j in range(n - 1, 0, -1):
-        c = W[j] * w
-        proj = W[: j + 1] @ c  # weighted inner products of rows 0..j with row j; proj[j] = |row j|²
-        dj = proj[j]
+        dj = 0.0
+        for k in range(n + m):
+            c[k] = W[j, k] * w[k]
+            dj += W[j, k] * c[k]  # weighted |row j|^2
         d_new[j] = dj
         if dj > 0.0:
-            col = proj[:j] / dj
-            U_new[:j, j] = col
-            W[:j] -= col[:, None] * W[j]
-    d_new[0] = (W[0] * w) @ W[0]
+            for i in range(j):
+                s = 0.0
+                for k in range(n + m):
+                    s += W[i, k] * c[k]  # weighted inner product of row i with row j
+                col = s / dj
+                U_new[i, j] = col
+                for k in range(n + m):
+                    W[i, k] -= col * W[j, k]
+    s = 0.0
+    for k in range(n + m):
+        s += (W[0, k] * w[k]) * W[0, k]
+    d_new[0] = s
     return U_new, d_new
