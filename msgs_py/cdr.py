@@ -3,8 +3,9 @@
 ROS 2 serializes a message as XCDR1 little-endian: the encapsulation header ``00 01 00 00``, then the
 fields in definition order, each primitive aligned to its size relative to the start of the payload
 (after the header); a string is a uint32 byte count including a terminating NUL, the bytes and the NUL;
-a sequence is a uint32 count, padding to its element's alignment (also when empty, as Fast-CDR does;
-rosbags omits it then) and its elements; a fixed array is its elements.
+a sequence is a uint32 count and its elements, the first aligned to its size (no padding when the
+sequence is empty, as Fast-CDR and rosbags write it; Fast-CDR's message size still counts that padding,
+so its messages may end in a few unused bytes); a fixed array is its elements.
 
 A :class:`Layout` is compiled once per message type from the rosbags typestore's field definitions
 (ROS 2 Jazzy, the definitions the bags use) and works on a message's flat tuple of *leaves* in
@@ -127,6 +128,47 @@ class _String:
         return i + 1
 
 
+class _StringSequence:
+    """A sequence of strings (JointState's names): a count, then each string as :class:`_String` writes it."""
+
+    alignment = 4
+
+    def __init__(self, name: str) -> None:
+        self.names, self._element = (name,), _String(name)
+
+    def flatten(self, values: Sequence, i: int, key: list, args: list) -> int:
+        strings = values[i]
+        key.append(len(strings))
+        args.append(len(strings))
+        for s in strings:
+            self._element.flatten((s,), 0, key, args)
+        return i + 1
+
+    def format(self, key: Iterator[int], pos: int) -> tuple[str, int]:
+        n, pad = next(key), _pad(pos, 4)
+        out, pos = [f"{pad}xI"], pos + pad + 4
+        for _ in range(n):
+            f, pos = self._element.format(key, pos)
+            out.append(f)
+        return "".join(out), pos
+
+    def decode(self, data: bytes, pos: int, out: list) -> int:
+        pos += _pad(pos, 4)
+        (n,) = _U32.unpack_from(data, pos + 4)
+        pos, strings = pos + 4, []
+        for _ in range(n):
+            pos = self._element.decode(data, pos, strings)
+        out.append(tuple(strings))
+        return pos
+
+    def check(self, values: Sequence, i: int) -> int:
+        if isinstance(values[i], str | bytes):
+            raise ValueError(f"field {self.names[0]} = {values[i]!r}: a sequence of str is required")
+        for s in values[i]:
+            self._element.check((s,), 0)
+        return i + 1
+
+
 class _Array:
     """A fixed-length array of a primitive type, packed as one block of bytes."""
 
@@ -187,14 +229,15 @@ class _PrimitiveSequence:
     def format(self, key: Iterator[int], pos: int) -> tuple[str, int]:
         nbytes, pad = next(key), _pad(pos, 4)
         pos += pad + 4
-        pad2 = _pad(pos, self.dtype.itemsize)
+        pad2 = _pad(pos, self.dtype.itemsize) if nbytes else 0  # no element, no alignment
         return f"{pad}xI{pad2}x{nbytes}s", pos + pad2 + nbytes
 
     def decode(self, data: bytes, pos: int, out: list) -> int:
         pos += _pad(pos, 4)
         (n,) = _U32.unpack_from(data, pos + 4)
         pos += 4
-        pos += _pad(pos, self.dtype.itemsize)
+        if n:
+            pos += _pad(pos, self.dtype.itemsize)
         out.append(np.frombuffer(data, self.dtype, n, pos + 4).copy() if n else np.empty(0, self.dtype))
         return pos + n * self.dtype.itemsize
 
@@ -397,6 +440,8 @@ def layout(type_name: str) -> Layout:
                 add(_Array(path, _FORMATS[desc[0][1][0]], desc[1]))
             elif node == Nodetype.SEQUENCE and desc[0][0] == Nodetype.BASE and desc[0][1][0] in _FORMATS:
                 add(_PrimitiveSequence(path, _FORMATS[desc[0][1][0]]))
+            elif node == Nodetype.SEQUENCE and desc[0][0] == Nodetype.BASE and desc[0][1][0] == "string":
+                add(_StringSequence(path))
             elif node == Nodetype.SEQUENCE and desc[0][0] == Nodetype.NAME:
                 add(_Sequence(path, layout(desc[0][1])))
             else:

@@ -36,7 +36,10 @@ HOT = [
     cdr.ACCEL_STAMPED,
     cdr.ACCEL_WITH_COVARIANCE_STAMPED,
     cdr.DIAGNOSTIC_ARRAY,
-    MULTIARRAY := "std_msgs/msg/Float64MultiArray",  # a float64 sequence: padding even when empty
+    "std_msgs/msg/Float64MultiArray",  # a float64 sequence: padding even when empty
+    "visualization_msgs/msg/MarkerArray",  # the live view's scene
+    "geometry_msgs/msg/TransformStamped",  # the view's spacecraft frames
+    "sensor_msgs/msg/JointState",  # the view's plot series: a string sequence
 ]
 # bits of each integer type; byte is an octet (0..255) for rclpy but int8 for rosbags: 0..127 is common
 INT_RANGES = {f"{s}int{n}": n for s in ("", "u") for n in (8, 16, 32, 64)} | {"byte": 7, "char": 8}
@@ -63,7 +66,9 @@ def _scalar(rng: np.random.Generator, kind: str):
     return float(np.float32(x)) if kind == "float32" else x
 
 
-def _array(rng: np.random.Generator, kind: str, n: int) -> np.ndarray:
+def _array(rng: np.random.Generator, kind: str, n: int) -> np.ndarray | list[str]:
+    if kind == "string":
+        return [_string(rng) for _ in range(n)]
     return np.array([_scalar(rng, kind) for _ in range(n)], DTYPES[kind])
 
 
@@ -140,14 +145,28 @@ class Backend:
 
     def assert_same_bytes(self, ours: bytes, theirs: bytes, typ: str, leaves) -> None:
         if self.name == "rclpy":
-            assert len(ours) == len(theirs)  # Fast-CDR's padding bytes are whatever was in its buffer
+            # Fast-CDR's padding bytes are whatever was in its buffer, and its size counts the padding
+            # an empty sequence of 8-byte values would have had: that many unused bytes at the end
+            assert len(ours) <= len(theirs) <= len(ours) + 8 * _empty_wide_sequences(leaves)
             keep = ~cdr.layout(typ).padding_mask(leaves)
-            ours, theirs = np.frombuffer(ours, np.uint8)[keep], np.frombuffer(theirs, np.uint8)[keep]
+            ours, theirs = (
+                np.frombuffer(ours, np.uint8)[keep],
+                np.frombuffer(theirs, np.uint8)[: len(ours)][keep],
+            )
             assert np.array_equal(ours, theirs)
-        elif typ == MULTIARRAY and not len(leaves[-1]):  # rosbags omits an empty sequence's padding
-            assert ours.startswith(theirs) and not ours[len(theirs) :].strip(b"\0")
         else:
             assert ours == theirs
+
+
+def _empty_wide_sequences(leaves) -> int:
+    """How many leaves (at any depth) are empty sequences of 8-byte values."""
+    n = 0
+    for v in leaves:
+        if isinstance(v, np.ndarray) and v.dtype.itemsize == 8 and not v.size:
+            n += 1
+        elif isinstance(v, list):
+            n += sum(_empty_wide_sequences(e) for e in v if isinstance(e, tuple))
+    return n
 
 
 BACKENDS = [pytest.param("rosbags"), pytest.param("rclpy", marks=pytest.mark.ros)]
@@ -170,7 +189,6 @@ def test_random_messages_match_the_reference_serializer(backend: Backend, typ: s
         backend.assert_same_bytes(ours, theirs, typ, leaves)
         assert same(layout.decode(theirs), leaves)  # we read their bytes
         assert cdr.canonical(typ, theirs) == ours or backend.name == "rosbags"
-        ours = ours[: len(theirs)]  # rosbags rejects the padding of a trailing empty sequence
         assert same(leaves_of(backend.deserialize(ours, typ), typ, []), leaves)  # they read ours
 
 
