@@ -18,13 +18,14 @@ def run(args: argparse.Namespace) -> int:
     import time
     from pathlib import Path
 
+    from nodes.errors import ConfigError
     from nodes.ground import report, scenario, study
 
     scen = scenario.load(args.scenario)
     if args.case:
         unknown = sorted(set(args.case) - {c.name for c in scen.cases})
         if unknown:
-            raise scenario.ScenarioError(
+            raise ConfigError(
                 f"{scen.path}: --case: {unknown[0]!r}: no such case (have {', '.join(c.name for c in scen.cases)})"
             )
         variants = tuple(

@@ -1,8 +1,8 @@
 """The lincov scenario file (YAML, schema in scenarios/lincov/README.md) and its validation.
 
-Every problem is reported as one line ``file: field: value: problem`` through ``ScenarioError``, which
-the command turns into ``nodes.cli.UserError`` (exit status 2). The YAML dialect is the truth
-scenarios' (``nodes.scenario``): numbers like ``1.0e6`` are numbers, a repeated key is an error.
+Read with the shared configuration machinery (``nodes.config``): every problem is one line
+``file: field: value: problem`` (``nodes.errors.ConfigError``, exit status 2), numbers like ``1.0e6`` are
+numbers and a repeated key is an error, as in every navloop file.
 """
 
 from __future__ import annotations
@@ -13,28 +13,22 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from nodes.astro.atmosphere import DRAG_MODELS
 from nodes.astro.ephemeris import SOURCES
 from nodes.astro.forces import THIRD_BODIES
 from nodes.astro.gravity import FIELDS, SHIPPED_DEGREE
-from nodes.errors import UserError
+from nodes.config import Fields, load_mapping
 from nodes.ground.dynamics import DynamicsConfig
 from nodes.ground.errors import GROUPS, group_of
 from nodes.ground.stations import DSN_STATIONS
 from nodes.ground.tdrs import RELAYS
-from nodes.scenario import _ScenarioLoader, deep_merge
+from nodes.scenario import deep_merge
 
 TYPES = ("range", "rate", "rate1")
 SEED_FIGURES = (
     "maneuver_planning_mmps", "thruster_calibration_mmps", "relative_pos_m", "relative_vel_mmps",
     "acquisition_bound_m",
 )  # fmt: skip
-
-
-class ScenarioError(UserError):
-    pass
 
 
 @dataclass(frozen=True)
@@ -152,74 +146,13 @@ class Scenario:
         )
 
 
-class _Reader:
-    """Typed access to a YAML mapping with errors naming file, dotted field and value."""
-
-    def __init__(self, path: str, data, prefix: str = "") -> None:
-        self.path, self.prefix = path, prefix
-        if not isinstance(data, dict):
-            self._fail("", "expected a mapping", data)
-        self.data = data
-
-    def _fail(self, key, problem: str, value=None):
-        where = f"{self.prefix}{key}".rstrip(".") or "<top>"
-        raise ScenarioError(f"{self.path}: {where}: {value!r}: {problem}")
-
-    def get(self, key: str, kind, default=..., check=None, problem="invalid value"):
-        if key not in self.data:
-            if default is ...:
-                self._fail(key, "required field is missing", None)
-            return default
-        value = self.data[key]
-        if kind is float and isinstance(value, int) and not isinstance(value, bool):
-            value = float(value)
-        if not isinstance(value, kind) or (isinstance(value, bool) and kind not in (bool, (bool,))):
-            want = "number" if kind is float else getattr(kind, "__name__", str(kind))
-            self._fail(key, f"expected {want}", value)
-        if check is not None and not check(value):
-            self._fail(key, problem, value)
-        return value
-
-    def number(self, key: str, default=..., check=None, problem="invalid value") -> float:
-        return self.get(key, float, default, check, problem)
-
-    def sub(self, key: str, default=...) -> _Reader:
-        return _Reader(self.path, self.get(key, dict, default), f"{self.prefix}{key}.")
-
-    def names(self, key: str, allowed, default=...) -> tuple[str, ...]:
-        value = self.get(key, list, default)
-        for v in value:
-            if v not in allowed:
-                self._fail(key, f"entries must be among {', '.join(allowed)}", v)
-        return tuple(value)
-
-    def unknown(self, known: set[str]) -> None:
-        for k in self.data:
-            if k not in known:
-                self._fail(k, f"unknown field (known: {', '.join(sorted(known))})", self.data[k])
-
-
 def _positive(x) -> bool:
     return x > 0
 
 
-def read_mapping(path: str | Path) -> dict:
-    """The YAML mapping of a scenario file (truth-scenario dialect)."""
-    p = str(path)
-    try:
-        raw = yaml.load(Path(path).read_text(), Loader=_ScenarioLoader)  # a SafeLoader subclass
-    except OSError as exc:
-        raise ScenarioError(f"{p}: <file>: {p!r}: cannot read ({exc.strerror})") from None
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f"line {mark.line + 1}" if mark else "<file>"
-        raise ScenarioError(f"{p}: {where}: {getattr(exc, 'problem', None)!r}: not valid YAML") from None
-    return raw
-
-
 def load(path: str | Path) -> Scenario:
     """Read and validate a lincov scenario file, its variants included."""
-    return parse(read_mapping(path), str(path))
+    return parse(load_mapping(path, "lincov scenario fields").data, str(path))
 
 
 TOP_FIELDS = {
@@ -232,11 +165,11 @@ TOP_FIELDS = {
 
 def parse(raw, p: str, prefix: str = "") -> Scenario:
     """Validate a scenario mapping read from file ``p``; ``prefix`` starts every field name."""
-    top = _Reader(p, raw, prefix)
-    top.unknown(TOP_FIELDS)
+    top = Fields(p, raw, prefix)
+    top.known(TOP_FIELDS)
     orbit = _orbit(top.sub("orbit"))
     m = top.sub("maneuver")
-    m.unknown({"apogee", "delta_v_mps", "thrust_n"})
+    m.known({"apogee", "delta_v_mps", "thrust_n"})
     maneuver = Maneuver(
         m.get("apogee", int, check=lambda x: x >= 1, problem="must be >= 1"),
         m.number("delta_v_mps", check=_positive, problem="must be > 0"),
@@ -253,18 +186,15 @@ def parse(raw, p: str, prefix: str = "") -> Scenario:
     consider = _switches(top, "consider", sites, tracking.relays, {})
     solvable = [*dynamics.parameter_names(), "CLKDRIFT", "CLKACCEL",
                 *(f"{a}-{s}" for s in sites for a in ("MEASBI", "TRP", "ION", "XLT", "YLT", "ZLT"))]  # fmt: skip
-    raw_cases = top.get("cases", list, check=lambda x: len(x) >= 1, problem="expected at least one case")
-    cases = [
-        _case(_Reader(p, item, f"{prefix}cases[{i}]."), tracking, trackers, sites, solvable, consider)
-        for i, item in enumerate(raw_cases)
-    ]
+    top.get("cases", list, check=lambda x: len(x) >= 1, problem="expected at least one case")
+    cases = [_case(item, tracking, trackers, sites, solvable, consider) for item in top.each("cases")]
     names = [c.name for c in cases]
     if len(set(names)) != len(names):
-        top._fail("cases", "case names must be unique", names)
+        top.fail("cases", "case names must be unique", names)
     predictions = top.get("predictions_h", list, [5.0])
     for h in predictions:
         if not isinstance(h, (int, float)) or isinstance(h, bool) or h < 0:
-            top._fail("predictions_h", "expected a list of hours >= 0", predictions)
+            top.fail("predictions_h", "expected a list of hours >= 0", predictions)
     scen = Scenario(
         p,
         top.get("name", str),
@@ -291,18 +221,18 @@ def parse(raw, p: str, prefix: str = "") -> Scenario:
     )
     ratio = scen.step_s / scen.data_interval_s
     if abs(ratio - round(ratio)) > 1e-9:
-        top._fail("step_s", "must be a whole multiple of data_interval_s", scen.step_s)
+        top.fail("step_s", "must be a whole multiple of data_interval_s", scen.step_s)
     try:
         from nodes.astro.time import Epoch
 
         Epoch.from_iso(scen.epoch_utc, "UTC")
     except ValueError as exc:
-        top._fail("epoch_utc", f"not an ISO UTC instant ({exc})", scen.epoch_utc)
+        top.fail("epoch_utc", f"not an ISO UTC instant ({exc})", scen.epoch_utc)
     return replace(scen, variants=_variants(top, raw, names))
 
 
-def _orbit(o: _Reader) -> Orbit:
-    o.unknown({"perigee_altitude_km", "apogee_radius_re", "period_h", "inclination_deg", "raan_deg",
+def _orbit(o: Fields) -> Orbit:
+    o.known({"perigee_altitude_km", "apogee_radius_re", "period_h", "inclination_deg", "raan_deg",
                "arg_perigee_deg", "true_anomaly_deg", "elements"})  # fmt: skip
     orbit = Orbit(
         o.number("perigee_altitude_km", check=_positive, problem="must be > 0"),
@@ -316,15 +246,15 @@ def _orbit(o: _Reader) -> Orbit:
               problem="must be osculating or mean"),
     )  # fmt: skip
     if (orbit.apogee_radius_re is None) == (orbit.period_h is None):
-        o._fail(
+        o.fail(
             "apogee_radius_re", "give exactly one of apogee_radius_re and period_h", orbit.apogee_radius_re
         )
     return orbit
 
 
-def _tracking(tr: _Reader, base: Tracking | None) -> Tracking:
+def _tracking(tr: Fields, base: Tracking | None) -> Tracking:
     """Tracking rules; with ``base`` (a case's override) every field defaults to the scenario's."""
-    tr.unknown(
+    tr.known(
         {"dsn_stations", "relays", "dsn_contacts_per_rev", "contact_min", "handover_min", "budget_h_per_6h"}
     )
 
@@ -333,7 +263,7 @@ def _tracking(tr: _Reader, base: Tracking | None) -> Tracking:
 
     per_rev = tr.get("dsn_contacts_per_rev", list, list(dflt("dsn_contacts_per_rev", [3])))
     if not per_rev or not all(isinstance(n, int) and not isinstance(n, bool) and n >= 0 for n in per_rev):
-        tr._fail("dsn_contacts_per_rev", "expected a non-empty list of integers >= 0", per_rev)
+        tr.fail("dsn_contacts_per_rev", "expected a non-empty list of integers >= 0", per_rev)
     stations = DSN_STATIONS if base is None else base.dsn_stations
     relays = tuple(RELAYS) if base is None else base.relays
     return Tracking(
@@ -352,13 +282,13 @@ def _off(value) -> bool:
     return value is False or value is None
 
 
-def _dynamics(d: _Reader) -> DynamicsConfig:
+def _dynamics(d: Fields) -> DynamicsConfig:
     """The ``dynamics`` section (defaults: seed 001 Table A-1)."""
-    d.unknown({"gravity", "gravity_error", "third_bodies", "ephemeris", "drag", "srp", "mass_kg"})
+    d.known({"gravity", "gravity_error", "third_bodies", "ephemeris", "drag", "srp", "mass_kg"})
     base = DynamicsConfig()
     out = {}
     g = d.sub("gravity", {})
-    g.unknown({"model", "degree", "order"})
+    g.known({"model", "degree", "order"})
     out["gravity_model"] = g.get("model", str, base.gravity_model, check=lambda x: x in FIELDS,
                                  problem=f"must be one of {', '.join(FIELDS)}")  # fmt: skip
     deg = g.get("degree", int, base.gravity_degree, check=lambda x: 0 <= x <= SHIPPED_DEGREE,
@@ -371,7 +301,7 @@ def _dynamics(d: _Reader) -> DynamicsConfig:
         out["error_model"] = None
     else:
         e = d.sub("gravity_error", {})
-        e.unknown({"model", "degree"})
+        e.known({"model", "degree"})
         out["error_model"] = e.get("model", str, base.error_model,
                                    check=lambda x: x in FIELDS and x != out["gravity_model"],
                                    problem=f"must be one of {', '.join(FIELDS)}, not the gravity model")  # fmt: skip
@@ -384,7 +314,7 @@ def _dynamics(d: _Reader) -> DynamicsConfig:
         out["drag"] = None
     else:
         dr = d.sub("drag", {})
-        dr.unknown({"model", "cd", "area_m2"})
+        dr.known({"model", "cd", "area_m2"})
         out["drag"] = dr.get("model", str, base.drag, check=lambda x: x in DRAG_MODELS,
                              problem=f"must be one of {', '.join(DRAG_MODELS)}")  # fmt: skip
         out["cd"] = dr.number("cd", base.cd, check=_positive, problem="must be > 0")
@@ -393,7 +323,7 @@ def _dynamics(d: _Reader) -> DynamicsConfig:
         out["srp"] = False
     else:
         sr = d.sub("srp", {})
-        sr.unknown({"cr", "area_m2", "shadow"})
+        sr.known({"cr", "area_m2", "shadow"})
         out["cr"] = sr.number("cr", base.cr, check=_positive, problem="must be > 0")
         out["srp_area_m2"] = sr.number("area_m2", base.srp_area_m2, check=_positive, problem="must be > 0")
         out["shadow"] = sr.get("shadow", bool, base.shadow)
@@ -401,17 +331,17 @@ def _dynamics(d: _Reader) -> DynamicsConfig:
     return replace(base, **out)
 
 
-def _link_sigmas(r: _Reader, key: str, trackers: list[str], allow_noise: bool) -> LinkSigmas | str:
+def _link_sigmas(r: Fields, key: str, trackers: list[str], allow_noise: bool) -> LinkSigmas | str:
     """``noise`` / ``weights``: {dsn|sn|<tracker>: {range_m, rate_mps}} (1-sigma); ``weights: noise``."""
     value = r.data.get(key, {})
     if allow_noise and value == "noise":
         return "noise"
     s = r.sub(key, {})
-    s.unknown({"dsn", "sn", *trackers})
+    s.known({"dsn", "sn", *trackers})
     out = {}
     for who in s.data:
         w = s.sub(who)
-        w.unknown({"range_m", "rate_mps"})
+        w.known({"range_m", "rate_mps"})
         out[who] = {
             typ: w.number(f"{typ}_{unit}", check=_positive, problem="must be > 0")
             for typ, unit in (("range", "m"), ("rate", "mps"))
@@ -420,7 +350,7 @@ def _link_sigmas(r: _Reader, key: str, trackers: list[str], allow_noise: bool) -
     return out
 
 
-def _switches(r: _Reader, key: str, sites, relays, base: Mapping[str, float]) -> dict[str, float]:
+def _switches(r: Fields, key: str, sites, relays, base: Mapping[str, float]) -> dict[str, float]:
     """``consider``: all | none | {ALL|<group>|<parameter>: true|false|factor}, merged over ``base``
     (a case's over the scenario's; a case's ``ALL`` or ``none`` starts afresh)."""
     value = r.data.get(key, {})
@@ -433,29 +363,28 @@ def _switches(r: _Reader, key: str, sites, relays, base: Mapping[str, float]) ->
             try:
                 group_of(name)
             except KeyError:
-                s._fail(name, f"not an error source or group (groups: ALL, {', '.join(GROUPS)})", v)
+                s.fail(name, f"not an error source or group (groups: ALL, {', '.join(GROUPS)})", v)
             tag = name.split("-", 1)[-1]
             if name.startswith("EPHERTDR-") and tag.rsplit("-", 1)[0] not in relays:
-                s._fail(name, f"no such relay in tracking.relays ({', '.join(relays)})", v)
+                s.fail(name, f"no such relay in tracking.relays ({', '.join(relays)})", v)
             at_site = name[:4] in ("XLT-", "YLT-", "ZLT-", "TRP-", "ION-") or name.startswith("MEASBI-")
             if at_site and tag not in sites:
-                s._fail(name, f"no such station or terminal ({', '.join(sites)})", v)
+                s.fail(name, f"no such station or terminal ({', '.join(sites)})", v)
         if isinstance(v, bool):
             out[name] = 1.0 if v else 0.0
         elif isinstance(v, (int, float)) and v >= 0:
             out[name] = float(v)
         else:
-            s._fail(name, "expected true, false or a factor >= 0 on the 3-sigma", v)
+            s.fail(name, "expected true, false or a factor >= 0 on the 3-sigma", v)
     return out
 
 
-def _case(c: _Reader, tracking: Tracking, trackers, sites, solvable, consider) -> Case:
-    c.unknown({"name", "label", "arc_h", "sn", "dsn_types", "sn_types", "solve_for", "extra_contacts",
+def _case(c: Fields, tracking: Tracking, trackers, sites, solvable, consider) -> Case:
+    c.known({"name", "label", "arc_h", "sn", "dsn_types", "sn_types", "solve_for", "extra_contacts",
                "weights", "noise", "consider", "tracking"})  # fmt: skip
     extras = []
-    for j, e in enumerate(c.get("extra_contacts", list, [])):
-        er = _Reader(c.path, e, f"{c.prefix}extra_contacts[{j}].")
-        er.unknown({"tracker", "after_h"})
+    for er in c.each("extra_contacts", []):
+        er.known({"tracker", "after_h"})
         extras.append(ExtraContact(er.get("tracker", str, check=lambda s: s in tracking.dsn_stations,
                                           problem=f"not among {', '.join(tracking.dsn_stations)}"),
                                    er.number("after_h", 0.0)))  # fmt: skip
@@ -475,14 +404,14 @@ def _case(c: _Reader, tracking: Tracking, trackers, sites, solvable, consider) -
     )
 
 
-def _seed_comparison(top: _Reader, cases: list[str]) -> dict:
+def _seed_comparison(top: Fields, cases: list[str]) -> dict:
     s = top.sub("seed_comparison", {})
     out = {}
     for name in s.data:
         if name not in cases:
-            s._fail(name, f"no such case ({', '.join(cases)})", name)
+            s.fail(name, f"no such case ({', '.join(cases)})", name)
         e = s.sub(name)
-        e.unknown({*SEED_FIGURES, "note"})
+        e.known({*SEED_FIGURES, "note"})
         out[name] = {
             k: e.number(k, check=_positive, problem="must be > 0") for k in SEED_FIGURES if k in e.data
         }
@@ -492,12 +421,11 @@ def _seed_comparison(top: _Reader, cases: list[str]) -> dict:
 
 
 def _explicit_schedule(
-    top: _Reader, spacecraft: tuple[str, ...], trackers: list[str]
+    top: Fields, spacecraft: tuple[str, ...], trackers: list[str]
 ) -> tuple[ExplicitContact, ...]:
     out = []
-    for i, item in enumerate(top.get("schedule", list, [])):
-        r = _Reader(top.path, item, f"{top.prefix}schedule[{i}].")
-        r.unknown({"spacecraft", "tracker", "start_h", "duration_min"})
+    for r in top.each("schedule", []):
+        r.known({"spacecraft", "tracker", "start_h", "duration_min"})
         out.append(
             ExplicitContact(
                 r.get("spacecraft", str, check=lambda x: x in spacecraft, problem="not in spacecraft"),
@@ -511,13 +439,12 @@ def _explicit_schedule(
     return tuple(out)
 
 
-def _variants(top: _Reader, raw: dict, cases: list[str]) -> tuple[Variant, ...]:
+def _variants(top: Fields, raw: dict, cases: list[str]) -> tuple[Variant, ...]:
     """Each variant: the file's mapping with its ``set`` (dotted field -> value) merged in, validated
     like the file itself (errors name the variant), restricted to its cases."""
     out, seen = [], set()
-    for i, item in enumerate(top.get("variants", list, [])):
-        v = _Reader(top.path, item, f"{top.prefix}variants[{i}].")
-        v.unknown({"name", "label", "set", "cases"})
+    for i, v in enumerate(top.each("variants", [])):
+        v.known({"name", "label", "set", "cases"})
         name = v.get("name", str, check=lambda x: x not in seen, problem="variant names must be unique")
         seen.add(name)
         changes = v.get("set", dict, check=lambda x: len(x) > 0, problem="expected a mapping of field: value")
@@ -525,7 +452,7 @@ def _variants(top: _Reader, raw: dict, cases: list[str]) -> tuple[Variant, ...]:
         for dotted, value in changes.items():
             keys = str(dotted).split(".")
             if "variants" in keys or "cases" in keys:
-                v._fail(
+                v.fail(
                     f"set.{dotted}", "a variant changes scenario fields, not its cases or variants", value
                 )
             node = nested
@@ -533,7 +460,7 @@ def _variants(top: _Reader, raw: dict, cases: list[str]) -> tuple[Variant, ...]:
                 node = node.setdefault(k, {})
             node[keys[-1]] = copy.deepcopy(value)
         mapping = deep_merge({k: x for k, x in raw.items() if k != "variants"}, nested)
-        scen = parse(mapping, top.path, f"{top.prefix}variants[{i}].set: ")
+        scen = parse(mapping, top.source, f"{top.path('variants')}[{i}].set: ")
         picked = v.names("cases", cases, cases)
         out.append(Variant(name, v.get("label", str, ""), picked, scen.only(picked)))
     return tuple(out)

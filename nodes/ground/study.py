@@ -19,12 +19,13 @@ from nodes.astro.elements import brouwer_lyddane_to_cartesian, keplerian_to_cart
 from nodes.astro.frames import EarthRotation, rotation_eme2000_to_rtn, rotation_eme2000_to_vnb
 from nodes.astro.maneuvers import FiniteBurn
 from nodes.astro.time import Epoch
+from nodes.errors import ConfigError
 from nodes.ground import errors, schedule
 from nodes.ground.dynamics import GroundDynamics
 from nodes.ground.lincov import Arc, BatchSolution, Parameter, batch_lincov
 from nodes.ground.measurements import Measurements, contact_measurements, stack, weighted
 from nodes.ground.relative import relative_covariance, rss
-from nodes.ground.scenario import Case, Orbit, Scenario, ScenarioError, Tracking, Variant
+from nodes.ground.scenario import Case, Orbit, Scenario, Tracking, Variant
 from nodes.ground.tdrs import RELAYS
 from nodes.ground.variational import interpolate_arc, propagate_arc
 from nodes.ground.visibility import TrackerGeometry, build_trackers, windows
@@ -84,7 +85,7 @@ def build_reference(scen: Scenario) -> Reference:
     t_plan = t_exec - scen.planning_lead_h * HOUR
     longest = schedule_span_h(scen) * HOUR
     if t_plan - longest < 0:
-        raise ScenarioError(
+        raise ConfigError(
             f"{scen.path}: cases: {longest / HOUR:g}: the longest arc (h) starts before the epoch "
             f"(planning time is {t_plan / HOUR:.2f} h after it); move the epoch or the maneuver apogee"
         )
@@ -201,7 +202,7 @@ def _explicit(scen: Scenario, ref: Reference) -> list[schedule.Contact]:
         )
         k0, k1 = ref.index(c.start), ref.index(c.end)
         if k0 < 0 or k1 >= len(ref.arc.t) or not ref.visible[c.tracker][k0 : k1 + 1].all():
-            raise ScenarioError(
+            raise ConfigError(
                 f"file {scen.path}: field schedule[{i}]: {e.tracker} does not see {e.spacecraft} throughout "
                 f"{e.start_h:g} h + {e.duration_min:g} min (got {e!r})"
             )
@@ -274,7 +275,7 @@ def _run_case(
             blocks.append(weighted(cache[key], *case_sigmas(scen, case, c.tracker, c.kind)))
         meas = stack(blocks)
         if meas.m == 0:
-            raise ScenarioError(f"{scen.path}: cases: {case.name!r}: spacecraft {sc} gets no measurements")
+            raise ConfigError(f"{scen.path}: cases: {case.name!r}: spacecraft {sc} gets no measurements")
         sol = batch_lincov(ref.arc, meas, k0, list(case.solve_for), apriori, params)
         per_sc.append(
             SpacecraftResult(

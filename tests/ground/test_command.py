@@ -80,7 +80,7 @@ def test_small_scenario_end_to_end(tmp_path: Path) -> None:
             "weights.GWMK: {'range_m': 1}: unknown",
         ),
         ("tracking: {", "noise: {sn: {doppler: 1}}\ntracking: {", "noise.sn.doppler: 1: unknown field"),
-        ("tracking: {", "weights: optimal\ntracking: {", "weights: 'optimal': expected dict"),
+        ("tracking: {", "weights: optimal\ntracking: {", "weights: 'optimal': expected a mapping"),
         (
             "tracking: {",
             "consider: {IONOS: false}\ntracking: {",
@@ -92,7 +92,7 @@ def test_small_scenario_end_to_end(tmp_path: Path) -> None:
             "consider.IONO: -2: expected true, false or a factor",
         ),
         ("tracking: {", "consider: {ION-DS99: 2}\ntracking: {", "consider.ION-DS99: 2: no such station"),
-        ("tracking: {", "apriori_pos_m: 1.0e6x\ntracking: {", "apriori_pos_m: '1.0e6x': expected number"),
+        ("tracking: {", "apriori_pos_m: 1.0e6x\ntracking: {", "apriori_pos_m: '1.0e6x': expected a finite number"),
         (
             "gravity: {degree: 4}",
             "gravity: {degree: 4}, srp: off",
@@ -101,7 +101,7 @@ def test_small_scenario_end_to_end(tmp_path: Path) -> None:
         (
             "tracking: {",
             "variants: [{name: v, set: {orbit.raan_deg: big}}]\ntracking: {",
-            "variants[0].set: orbit.raan_deg: 'big': expected number",
+            "variants[0].set: orbit.raan_deg: 'big': expected a finite number",
         ),
         (
             "tracking: {",
