@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import sys
 from pathlib import Path
 
 
@@ -22,7 +23,48 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         choices=["geons"],
         help="roles NOT started: you run your own estimator on the same topics (see README)",
     )
+    parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="serve the run live to Foxglove on a WebSocket (default 127.0.0.1:8765; see README)",
+    )
+    parser.add_argument(
+        "--view-interval",
+        type=float,
+        metavar="S",
+        help="simulated seconds between two scenes of the view, recorded in the bag "
+        f"(default {VIEW_INTERVAL_S:g} with --foxglove, else no view)",
+    )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
+
+
+VIEW_INTERVAL_S = 600.0
+
+
+def view_parameters(foxglove: str | None, interval: float | None) -> dict:
+    """The recorder's live-view parameters from ``--foxglove`` and ``--view-interval`` (checked)."""
+    from nodes.errors import UserError
+    from nodes.roles.view.server import is_loopback, parse_address
+
+    if interval is None:
+        interval = VIEW_INTERVAL_S if foxglove else 0.0
+    if interval < 0 or (interval == 0 and foxglove):
+        raise UserError(f"--view-interval {interval:g}: must be > 0 s")
+    params: dict = {"view_interval_s": float(interval)} if interval else {}
+    if foxglove:
+        try:
+            host, port = parse_address(foxglove)
+        except ValueError as exc:
+            raise UserError(f"--foxglove {exc}") from None
+        if not is_loopback(host):
+            print(
+                f"navloop: WARNING: --foxglove {host}:{port} serves the run beyond this machine",
+                file=sys.stderr,
+            )
+        params["foxglove"] = f"{host}:{port}"
+    return params
 
 
 def run(args: argparse.Namespace) -> int:
@@ -34,6 +76,7 @@ def run(args: argparse.Namespace) -> int:
     seed = scenario.seed if args.seed is None else args.seed
     if args.rate < 0:
         raise UserError(f"--rate {args.rate}: must be >= 0")
+    view = view_parameters(args.foxglove, args.view_interval)
     stamp = dt.datetime.now(dt.UTC).strftime("%Y%m%dT%H%M%SZ")
     out = args.out or Path("bags") / f"{scenario.name}-{seed}-{stamp}"
     if out.exists() and any(out.iterdir()):
@@ -46,6 +89,7 @@ def run(args: argparse.Namespace) -> int:
         str(out.resolve()),
         args.rate,
         tuple(args.external),
+        view,
     )
     print(
         f"navloop run: {scenario.name} ({', '.join(scenario.names)}), seed {seed}, {len(graph)} processes -> {out}"
@@ -62,6 +106,9 @@ def supervise(graph, out: Path, scenario, quiet: bool):
 
     lock = acquire_domain()
     print(f"ROS domain {lock.domain} (ROS_DOMAIN_ID={lock.domain} to watch this run)")
+    address = next((p.params.get("foxglove") for p in graph if p.params.get("foxglove")), None)
+    if address:
+        print(f"Foxglove: open ws://{address} (File > Open connection > Foxglove WebSocket)")
     try:
         return Supervisor(
             graph, out / "logs", Codec(scenario.epoch.ros_stamp()), scenario.duration_s, quiet, lock.domain

@@ -77,13 +77,14 @@ def spacecraft_nodes(spacecraft: list[str], roles: tuple[str, ...] | None = None
     return out
 
 
-def recorder(spacecraft: list[str], bag_dir: str, producers: list[str]) -> Process:
+def recorder(spacecraft: list[str], bag_dir: str, producers: list[str], view: dict | None = None) -> Process:
+    """The recorder; ``view``: its live-view parameters (``view_interval_s``, ``foxglove``), if any."""
     topics = recorded_topics(spacecraft)
     return Process(
         "nodes.roles.recorder",
         RECORDER,
         "/navloop",
-        {"bag": bag_dir, "nodes": producers, "topics": topics},
+        {"bag": bag_dir, "nodes": producers, "topics": topics, **(view or {})},
         subscribes=[t.partition("=")[0] for t in topics],
         watches=producers,
     )
@@ -112,6 +113,7 @@ def build_graph(
     bag_dir: str,
     rate: float = 0.0,
     external: tuple[str, ...] = (),
+    view: dict | None = None,
 ) -> list[Process]:
     """A live run: recorder first, the nodes of every spacecraft, the clock driver last.
 
@@ -128,7 +130,8 @@ def build_graph(
         publishes=[CLOCK.name],
         watches=watched,
     )
-    return wire([recorder(spacecraft, bag_dir, [*names, SIM_CLOCK]), *nodes, driver], scenario_path, seed)
+    rec = recorder(spacecraft, bag_dir, [*names, SIM_CLOCK], view)
+    return wire([rec, *nodes, driver], scenario_path, seed)
 
 
 def recorded_topics(spacecraft: list[str]) -> list[str]:

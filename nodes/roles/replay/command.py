@@ -25,6 +25,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--out", type=Path, help="with --rerun: run directory (default bags/<bag>-rerun-<UTC time>)"
     )
+    parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="serve the bag to Foxglove (no ROS graph) at --rate, once a client subscribes (default 127.0.0.1:8765)",
+    )
+    parser.add_argument(
+        "--view-interval",
+        type=float,
+        default=600.0,
+        metavar="S",
+        help="with --foxglove, for a bag recorded without the view: seconds between two scenes (default 600)",
+    )
     parser.add_argument("--quiet", action="store_true")
 
 
@@ -32,6 +46,8 @@ def run(args: argparse.Namespace) -> int:
     from nodes.bag.reader import custom_data
 
     meta = custom_data(args.bag)  # also checks that BAG is a readable bag
+    if args.foxglove:
+        return _serve(args)
     if args.rerun:
         return _rerun(args, meta)
     return _replay(args)
@@ -53,6 +69,18 @@ def _replay(args: argparse.Namespace) -> int:
     proc = Process("nodes.roles.replay", "/navloop/replay", "/navloop", params)
     print(f"navloop replay: {args.bag} ({'all topics' if not args.topics else ', '.join(args.topics)})")
     return subprocess.call(proc.argv(sys.executable), env=child_env())
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from nodes.errors import UserError
+    from nodes.launch.command import view_parameters
+    from nodes.roles.view.command import serve_bag
+    from nodes.roles.view.server import parse_address
+
+    if args.rerun or args.topics:
+        raise UserError("--foxglove serves the whole bag: not with --rerun or --topics")
+    host, port = parse_address(view_parameters(args.foxglove, args.view_interval)["foxglove"])
+    return serve_bag(Path(args.bag), host, port, args.rate, args.view_interval)
 
 
 def _scenario_file(bag: Path, path: Path) -> Path:
