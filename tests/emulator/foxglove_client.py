@@ -39,10 +39,18 @@ def typestore_of(schema_name: str, schema: str):
 class Viewer:
     """Connects to ``ws://host:port`` (retrying until ``timeout``), subscribes to ``topics`` once they
     are advertised; ``messages[topic]`` collects (log time ns, CDR bytes); ``times`` the broadcast times.
-    ``stalled``: never read after subscribing (the socket's buffers fill: the server must drop)."""
+    ``stalled``: never read after subscribing (the socket's buffers fill: the server must drop);
+    ``subscribe_all``: every advertised channel."""
 
     def __init__(
-        self, host: str, port: int, topics: list[str], timeout: float = 60.0, stalled: bool = False, sock=None
+        self,
+        host: str,
+        port: int,
+        topics: list[str],
+        timeout: float = 60.0,
+        stalled: bool = False,
+        sock=None,
+        subscribe_all: bool = False,
     ):
         deadline = time.monotonic() + timeout
         while True:
@@ -62,7 +70,7 @@ class Viewer:
         self.messages: dict[str, list[tuple[int, bytes]]] = {t: [] for t in topics}
         self.times: list[int] = []
         self._subs: dict[int, str] = {}
-        self._wanted, self.stalled = set(topics), stalled
+        self._wanted, self.stalled, self._all = set(topics), stalled, subscribe_all
         self.closed = threading.Event()
         self._thread = threading.Thread(target=self._read, daemon=True)
         self._thread.start()
@@ -90,7 +98,8 @@ class Viewer:
         subs = []
         for ch in msg["channels"]:
             self.channels[ch["topic"]] = ch
-            if ch["topic"] in self._wanted:
+            if self._all or ch["topic"] in self._wanted:
+                self.messages.setdefault(ch["topic"], [])
                 sub = len(self._subs) + 1
                 self._subs[sub] = ch["topic"]
                 subs.append({"id": sub, "channelId": ch["id"]})

@@ -155,3 +155,68 @@ def test_the_recorded_scene_is_the_view_of_the_bag_s_records(viewed) -> None:
     for topic, _, data in view_of_bag(bag, float(INTERVAL)):
         computed.setdefault(topic, []).append(data)
     assert computed == recorded
+
+
+LAYOUT = Path(__file__).resolve().parents[2] / "foxglove" / "navloop.json"
+
+
+def _resolve(msg, field: str) -> float:
+    """A Foxglove message path's field (``position[0]``, ``header.stamp.sec``) on a decoded message."""
+    for part in field.split("."):
+        name, _, index = part.partition("[")
+        msg = getattr(msg, name)
+        if index:
+            msg = msg[int(index.rstrip("]"))]
+    return float(msg)
+
+
+def test_the_shipped_layout_s_paths_resolve_on_real_messages(viewed) -> None:
+    import json
+
+    from msgs_py.cdr import rosbags_typestore
+
+    layout, store = json.loads(LAYOUT.read_text()), rosbags_typestore()
+    bag = {t: (typ, d) for t, typ, _, d in raw_messages(viewed["bag"])}  # the last message of each topic
+    every = view_topics(["mms1", "mms2", "mms3", "mms4"])
+    paths = [p["value"] for c in layout["configById"].values() for p in c.get("paths", [])]
+    assert len(paths) == 4 * 2 + 4 * 2 + 4 + 4 + 6 * 2
+    for value in paths:
+        topic, _, field = value.partition(".")
+        assert topic in every, value
+        if topic in bag:  # the bag has one spacecraft: its paths are checked on its messages
+            typ, data = bag[topic]
+            assert math.isfinite(_resolve(store.deserialize_cdr(data, typ), field)), value
+    checked = [v for v in paths if v.partition(".")[0] in bag]
+    assert len(checked) == 2 + 2 + 1 + 1, checked
+    scene = next(c for k, c in layout["configById"].items() if k.startswith("3D!"))
+    assert set(scene["topics"]) <= bag.keys() and scene["followTf"] == "eme2000_km"
+    diagnostics = [
+        c["topicToRender"] for k, c in layout["configById"].items() if k.startswith("DiagnosticSummary")
+    ]
+    assert diagnostics and set(diagnostics) <= bag.keys()
+
+
+def test_replay_serves_the_view_of_a_bag_recorded_without_it(base_run) -> None:
+    import signal
+
+    from nodes.roles.view.command import view_of_bag
+
+    port = _free_port()
+    cmd = [sys.executable, "-m", "nodes.cli", "replay", str(base_run), "--foxglove", f"127.0.0.1:{port}"]
+    proc = subprocess.Popen(
+        [*cmd, "--view-interval", INTERVAL], text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    )
+    try:
+        viewer = Viewer("127.0.0.1", port, [SCENE_TOPIC])
+        expected = [d for t, _, d in view_of_bag(base_run, float(INTERVAL)) if t == SCENE_TOPIC]
+        count, changed = 0, time.monotonic()
+        while count < len(expected) and time.monotonic() - changed < 60 and proc.poll() is None:
+            time.sleep(0.1)
+            if len(viewer.messages[SCENE_TOPIC]) > count:
+                count, changed = len(viewer.messages[SCENE_TOPIC]), time.monotonic()
+        viewer.close()
+    finally:
+        proc.send_signal(signal.SIGINT)
+        log = proc.communicate(timeout=60)[0]
+    assert proc.returncode == 0, log
+    assert [d for _, d in viewer.messages[SCENE_TOPIC]] == expected and expected
