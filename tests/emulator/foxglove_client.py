@@ -37,7 +37,7 @@ def typestore_of(schema_name: str, schema: str):
 
 
 class Viewer:
-    """Connects to ``ws://host:port`` (retrying until ``timeout``), subscribes to ``topics`` once they
+    """Connects to ``ws://host:port`` (retrying while ``alive()``, e.g. the server's process runs), subscribes to ``topics`` once they
     are advertised; ``messages[topic]`` collects (log time ns, CDR bytes); ``times`` the broadcast times.
     ``stalled``: never read after subscribing (the socket's buffers fill: the server must drop);
     ``subscribe_all``: every advertised channel."""
@@ -47,12 +47,11 @@ class Viewer:
         host: str,
         port: int,
         topics: list[str],
-        timeout: float = 60.0,
+        alive=lambda: True,
         stalled: bool = False,
         sock=None,
         subscribe_all: bool = False,
     ):
-        deadline = time.monotonic() + timeout
         while True:
             try:
                 url, options = (
@@ -62,7 +61,7 @@ class Viewer:
                 self.ws = connect(url, subprotocols=SUBPROTOCOLS, **options).__enter__()
                 break
             except OSError:
-                if time.monotonic() > deadline:
+                if not alive():
                     raise
                 time.sleep(0.1)
         assert self.ws.subprotocol in SUBPROTOCOLS

@@ -11,14 +11,12 @@ from __future__ import annotations
 
 import math
 import socket
-import subprocess
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import pytest
-from emulator_helpers import SCENARIO, messages_by_topic
+from emulator_helpers import SCENARIO, STALL_S, messages_by_topic, start_navloop, wait_until
 from foxglove_client import Viewer
 
 from msgs_py.codec import Codec
@@ -54,10 +52,13 @@ def _listeners() -> set[tuple[str, int]]:
     return out
 
 
-def _run(out: Path, port: int) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "nodes.cli", "run", str(SCENARIO), "--out", str(out), "--quiet"]
-    return subprocess.Popen([*cmd, "--foxglove", f"127.0.0.1:{port}", "--view-interval", INTERVAL], text=True,
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT)  # fmt: skip
+def _run(out: Path, port: int):
+    args = ("--foxglove", f"127.0.0.1:{port}", "--view-interval", INTERVAL)
+    return start_navloop("run", str(SCENARIO), "--out", str(out), *args)
+
+
+def _alive(watched):
+    return lambda: watched.proc.poll() is None and not watched.stalled(STALL_S)
 
 
 def _small_buffer_socket(port: int) -> socket.socket:
@@ -70,17 +71,23 @@ def _small_buffer_socket(port: int) -> socket.socket:
 @pytest.fixture(scope="module")
 def viewed(tmp_path_factory) -> dict:
     out, port = tmp_path_factory.mktemp("live") / "viewed", _free_port()
-    proc = _run(out, port)
-    viewer = Viewer("127.0.0.1", port, WATCHED)
-    stalled = Viewer("127.0.0.1", port, [*list(view_topics(["mms1"])), CLOCK.name, "/mms1/truth/odom"],
-                     stalled=True, sock=_small_buffer_socket(port))  # fmt: skip
+    run = _run(out, port)
+    try:
+        viewer = Viewer("127.0.0.1", port, WATCHED, alive=_alive(run))
+        stalled = Viewer("127.0.0.1", port, [*view_topics(["mms1"]), CLOCK.name, "/mms1/truth/odom"],
+                         stalled=True, sock=_small_buffer_socket(port))  # fmt: skip
+    except OSError:
+        run.kill()
+        raise AssertionError(f"no Foxglove server on port {port}: {run.output()}") from None
     listening = set()
-    while proc.poll() is None:
+    while run.proc.poll() is None and not run.stalled(STALL_S):
         listening |= _listeners()
         time.sleep(0.2)
-    log = proc.stdout.read()
-    assert proc.returncode == 0, log
-    viewer.closed.wait(30)  # the server closes its connections when the recorder ends
+    res = run.wait()
+    assert res.returncode == 0, res.stdout + res.stderr
+    wait_until(
+        viewer.closed.is_set, lambda: sum(map(len, viewer.messages.values())), what="the server's close"
+    )
     viewer.close()
     stalled.close()
     return {"bag": out, "viewer": viewer, "stalled": stalled, "port": port, "listening": listening}
@@ -89,9 +96,8 @@ def viewed(tmp_path_factory) -> dict:
 @pytest.fixture(scope="module")
 def unviewed(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("live") / "unviewed"
-    proc = _run(out, _free_port())
-    log = proc.communicate(timeout=240)[0]
-    assert proc.returncode == 0, log
+    res = _run(out, _free_port()).wait()
+    assert res.returncode == 0, res.stdout + res.stderr
     return out
 
 
@@ -202,21 +208,17 @@ def test_replay_serves_the_view_of_a_bag_recorded_without_it(base_run) -> None:
     from nodes.roles.view.command import view_of_bag
 
     port = _free_port()
-    cmd = [sys.executable, "-m", "nodes.cli", "replay", str(base_run), "--foxglove", f"127.0.0.1:{port}"]
-    proc = subprocess.Popen(
-        [*cmd, "--view-interval", INTERVAL], text=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    replay = start_navloop(
+        "replay", str(base_run), "--foxglove", f"127.0.0.1:{port}", "--view-interval", INTERVAL
     )
     try:
-        viewer = Viewer("127.0.0.1", port, [SCENE_TOPIC])
+        viewer = Viewer("127.0.0.1", port, [SCENE_TOPIC], alive=_alive(replay))
         expected = [d for t, _, d in view_of_bag(base_run, float(INTERVAL)) if t == SCENE_TOPIC]
-        count, changed = 0, time.monotonic()
-        while count < len(expected) and time.monotonic() - changed < 60 and proc.poll() is None:
-            time.sleep(0.1)
-            if len(viewer.messages[SCENE_TOPIC]) > count:
-                count, changed = len(viewer.messages[SCENE_TOPIC]), time.monotonic()
+        got = viewer.messages[SCENE_TOPIC]
+        wait_until(lambda: len(got) >= len(expected), lambda: len(got), what="the replay's scenes")
         viewer.close()
     finally:
-        proc.send_signal(signal.SIGINT)
-        log = proc.communicate(timeout=60)[0]
-    assert proc.returncode == 0, log
+        replay.proc.send_signal(signal.SIGINT)
+        res = replay.wait()
+    assert res.returncode == 0, res.stdout + res.stderr
     assert [d for _, d in viewer.messages[SCENE_TOPIC]] == expected and expected

@@ -62,10 +62,14 @@ def view_of_bag(bag: Path, interval_s: float, scenario=None) -> Iterator[tuple[s
 
 
 def scenario_of(bag: Path):
+    """The scenario a bag carries (read through a temporary file: nothing is written into the bag)."""
+    import tempfile
+
     from nodes.roles.replay.command import _scenario_file
     from nodes.scenario import load_scenario
 
-    return load_scenario(_scenario_file(bag, Path(bag) / ".replay-scenario.yaml"))
+    with tempfile.TemporaryDirectory(prefix="navloop-view-") as tmp:
+        return load_scenario(_scenario_file(bag, Path(tmp) / "scenario.yaml"))
 
 
 def serve_bag(bag: Path, host: str, port: int, rate: float, interval_s: float) -> int:
