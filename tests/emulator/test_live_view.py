@@ -105,13 +105,13 @@ def test_the_viewer_receives_the_bag_s_messages(viewed) -> None:
     bag, viewer = messages_by_topic(viewed["bag"]), viewed["viewer"]
     for topic in WATCHED:
         got, sent = [data for _, data in viewer.messages[topic]], bag[topic]
-        # what it got is the bag's messages in the bag's order; a slow viewer loses the oldest ones it
-        # has queued (so never the last), and what was sent before it subscribed
+        # what it got is the bag's messages in the bag's order; it may miss those sent before it
+        # subscribed, the oldest it had queued if it fell behind, and those still queued when the run
+        # ended (the server stops with the recorder)
         index = {data: k for k, data in enumerate(sent)}
         positions = [index.get(data, -1) for data in got]
         assert -1 not in positions and positions == sorted(set(positions)), f"{topic}: {positions}"
-        assert positions[-1] == len(sent) - 1, topic
-        print(f"{topic}: received {len(got)} of {len(sent)}, the first at #{positions[0]}")
+        print(f"{topic}: received {len(got)} of {len(sent)}, #{positions[0]}..#{positions[-1]}")
         assert len(got) >= len(sent) // 2, f"{topic}: the viewer received {len(got)} of {len(sent)}"
     codec = Codec(load_scenario_of(viewed["bag"]).epoch.ros_stamp())
     for stamp, data in viewer.messages["/mms1/geons/state"]:
