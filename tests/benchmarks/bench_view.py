@@ -3,7 +3,8 @@ subscribes to every channel and reads promptly, then with one that subscribes an
 the alternative placement would cost: a run without the view beside a separate ROS node that
 subscribes to every recorded topic as the recorder does (what a viewer node would have to do).
 
-    python tests/benchmarks/bench_view.py [SCENARIO]   (default scenarios/phase2b_30km_mms1.yaml, 6 days)
+    python tests/benchmarks/bench_view.py [SCENARIO] [--cases N ...]
+    (default scenarios/phase2b_30km_mms1.yaml, 6 days; cases: none, prompt, stalled, node; all by default)
 
 Run it inside a private network namespace (``unshare -n sh -c 'ip link set lo up; ...'``): the server
 binds 127.0.0.1 only, and nothing of the run leaves the machine. Prints, per run, wall and CPU time (all
@@ -136,16 +137,18 @@ def per_message_costs(bag: Path) -> tuple[float, float, int]:
     return 1e6 * write / len(messages), 1e6 * log / len(messages), len(messages)
 
 
-def main(scenario: str) -> None:
+def main(scenario: str, cases: list[str]) -> None:
     with open("/proc/loadavg") as f:
         print(f"== {scenario}; load average before: {f.read().split()[:3]}")
     with tempfile.TemporaryDirectory() as tmp:
         runs = {}
-        for label, viewer in (
+        chosen = (
             ("no view", None),
             ("viewer connected", "prompt"),
             ("viewer stalled", "stalled"),
-        ):
+            ("subscriber node", "node"),
+        )
+        for label, viewer in [c for c in chosen if (c[1] or "none") in cases]:
             r = runs[label] = run(scenario, Path(tmp) / label.replace(" ", "_"), viewer)
             cpu = sum(r["cpu_s"].values())
             rec = r["cpu_s"].get("/navloop/recorder", 0.0)
@@ -156,7 +159,9 @@ def main(scenario: str) -> None:
                 f"{label:>16}: wall {r['wall_s']:6.1f} s, CPU {cpu:6.1f} s (recorder {rec:5.1f} s), "
                 f"{r['messages_recorded']} messages recorded{got}, bag {r['bag_mb']:.0f} MB"
             )
-        base = runs["no view"]
+        base = runs.get("no view")
+        if base is None:
+            return
         write_us, log_us, n = per_message_costs(Path(tmp) / "no_view")
         rec_us = 1e6 * base["cpu_s"]["/navloop/recorder"] / base["messages_recorded"]
         print(
@@ -171,4 +176,10 @@ if __name__ == "__main__":
     if sys.argv[1:] == ["--subscriber"]:
         subscriber()
     else:
-        main(sys.argv[1] if len(sys.argv) > 1 else DEFAULT)
+        import argparse
+
+        parser = argparse.ArgumentParser()
+        parser.add_argument("scenario", nargs="?", default=DEFAULT)
+        parser.add_argument("--cases", nargs="+", default=["none", "prompt", "stalled", "node"])
+        args = parser.parse_args()
+        main(args.scenario, args.cases)

@@ -56,7 +56,7 @@ class Viewer:
             try:
                 url, options = (
                     f"ws://{host}:{port}",
-                    {"max_size": None, "max_queue": 1, "proxy": None, "sock": sock},
+                    {"max_size": None, "max_queue": 1, "proxy": None, "sock": sock, "ping_interval": None},
                 )
                 self.ws = connect(url, subprotocols=SUBPROTOCOLS, **options).__enter__()
                 break

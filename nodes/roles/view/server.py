@@ -41,8 +41,9 @@ class LiveView:
     """A Foxglove WebSocket server on (``host``, ``port``) with one channel per topic (name -> type)."""
 
     def __init__(self, host: str, port: int, topics: Mapping[str, str]) -> None:
-        import foxglove
         from foxglove.websocket import Capability
+
+        import foxglove
 
         self.subscribed = threading.Event()  # set once a client has subscribed to any channel
         self.context = foxglove.Context()  # a context of its own: nothing else logs to this server
@@ -52,7 +53,7 @@ class LiveView:
             port=port,
             capabilities=[Capability.Time],
             supported_encodings=["cdr"],
-            server_listener=_Listener(self.subscribed),
+            server_listener=_listener(self.subscribed),
             context=self.context,
             message_backlog_size=BACKLOG,
         )
@@ -85,9 +86,12 @@ class LiveView:
         self.server.stop()
 
 
-class _Listener:
-    def __init__(self, subscribed: threading.Event) -> None:
-        self._subscribed = subscribed
+def _listener(subscribed: threading.Event):
+    """A server listener that sets ``subscribed`` when a client subscribes (the rest: the SDK's no-ops)."""
+    from foxglove.websocket import ServerListener
 
-    def on_subscribe(self, client, channel) -> None:
-        self._subscribed.set()
+    class Listener(ServerListener):
+        def on_subscribe(self, client, channel) -> None:
+            subscribed.set()
+
+    return Listener()
