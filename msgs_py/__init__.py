@@ -7,5 +7,6 @@
 - ``codec``: records <-> the messages' serialized CDR bytes (what nodes publish and bags hold);
 - ``cdr``: the CDR layouts of the message types, compiled from their ROS 2 Jazzy definitions.
 
-It imports nothing from ``nodes``.
+It imports nothing from ``nodes``: ``msgs_py/README.md`` documents ``codec`` and ``records`` as the
+public API for a node of your own (``examples/point_solution_estimator.py``).
 """

@@ -13,6 +13,8 @@ and rclpy's serializers.
 
 from __future__ import annotations
 
+import datetime as dt
+
 import numpy as np
 
 from msgs_py import cdr
@@ -33,6 +35,7 @@ from msgs_py.records import (
     TruthClock,
 )
 
+_STAMP_ORIGIN = dt.datetime(1970, 1, 1, tzinfo=dt.UTC)  # stamps count from 1970-01-01 on the GPS scale
 FRAME_ID = "eme2000"  # header.frame_id of every message: inertial vectors are EME2000
 _ZERO3, _ZERO36, _Q_IDENTITY = (0.0, 0.0, 0.0), np.zeros(36), (0.0, 0.0, 0.0, 1.0)
 _UPPER = np.triu_indices(N_STATE)  # row-major upper triangle: the order of the cov_i_j fields
@@ -59,6 +62,15 @@ class Codec:
     def __init__(self, epoch_stamp: tuple[int, int], child_frame_id: str = "") -> None:
         self._sec0, self._ns0 = epoch_stamp
         self.child_frame_id = child_frame_id
+
+    @classmethod
+    def at_epoch(cls, iso_gps: str, child_frame_id: str = "") -> Codec:
+        """The codec of a scenario epoch as a scenario file writes it (ISO 8601, GPS time scale,
+        e.g. ``"2017-05-15T00:00:00"``): what an external node needs, without navloop's time library.
+        The GPS scale has no leap seconds, so its stamp is plain calendar arithmetic from 1970."""
+        since = dt.datetime.fromisoformat(iso_gps).replace(tzinfo=dt.UTC) - _STAMP_ORIGIN
+        whole = since.days * 86400 + since.seconds
+        return cls((whole, since.microseconds * 1000), child_frame_id)
 
     # ---- time -----------------------------------------------------------------------------------
     def stamp_parts(self, t: float) -> tuple[int, int]:

@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import sys
 import threading
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 from emulator_helpers import SCENARIO, navloop, start_navloop, tree, wait_for_sim, wait_until
 from progress_wait import Watched
@@ -155,3 +157,48 @@ def test_replay_without_a_subscriber_says_so(base_run: Path) -> None:
         "replay: no subscriber on /mms1/gnc/accel within 2 s: nothing published (start your node first, "
         "or give --wait-s)"
     )
+
+
+EXAMPLE = Path(__file__).parents[2] / "examples" / "point_solution_estimator.py"
+
+
+def test_the_worked_example_estimator_joins_a_run(tmp_path: Path) -> None:
+    """#14 item 3: examples/point_solution_estimator.py, a user's estimator on msgs_py's public codec,
+    joined with ``--external geons`` and ``navloop env``: every estimate it publishes is recorded, and
+    the bag's estimates are its point solutions (position errors against the recorded truth within
+    a few sigma of their own covariance, as a noise-dominated snapshot fix must be)."""
+    from nodes.analysis.bagio import read_bag
+
+    out = tmp_path / "run"
+    run = start_navloop(
+        "run", str(SCENARIO), "--out", str(out), "--external", "geons", "--external-quiet-s", "10"
+    )
+    user = None
+    try:
+        domain = _domain(run)
+        user = Watched(
+            [sys.executable, str(EXAMPLE), "--epoch", "2017-05-15T00:00:00", "--idle-s", "15"],
+            env=_user_env(domain),
+            cpu_progress=False,
+        )
+        res, user_res = run.wait(), user.wait(stall_s=120.0)
+    finally:
+        for proc in (run, user):
+            if proc is not None and proc.proc.poll() is None:
+                proc.kill()
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert user_res.returncode == 0, user_res.stdout + user_res.stderr
+    summary = user_res.stdout.strip().splitlines()[-1]
+    sets, estimates = (int(w) for w in re.match(r"(\d+) pseudorange sets, (\d+) estimates", summary).groups())
+    assert sets == 121 and estimates > 0 and "all acknowledged" in summary, summary
+    counts = json.loads((out / "counts.json").read_text())
+    assert counts["/mms1/geons/state"]["recorded"] == estimates
+    s = read_bag(out, jobs=1).spacecraft["mms1"]
+    truth = np.column_stack([np.interp(s.est_t, s.truth_t, s.truth_r[:, k]) for k in range(3)])
+    error = np.linalg.norm(s.est_state[:, :3] - truth, axis=1)
+    sigma = np.sqrt(np.trace(s.est_cov[:, :3, :3], axis1=1, axis2=2))
+    print(
+        f"point solutions: median error {np.median(error):.1f} m, median formal sigma {np.median(sigma):.1f} m"
+    )
+    assert len(error) == estimates and np.all(np.isfinite(error))
+    assert np.median(error / sigma) < 3.0
