@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 from pathlib import Path
 
 from nodes.sweep.engine import ENGINES, SCHEDULER_ENV
@@ -50,6 +51,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-plots", action="store_true", help="sweep.json and sweep.md only")
 
 
+def _interrupt(signum, frame) -> None:
+    """SIGTERM stops a sweep as Ctrl-C does: running tasks stopped, finished ones kept, exit 130."""
+    raise KeyboardInterrupt
+
+
 def run(args: argparse.Namespace) -> int:
     import shlex
     import time
@@ -91,6 +97,7 @@ def run(args: argparse.Namespace) -> int:
     where = f" (scheduler {engine.address})" if args.engine == "dask" else ""
     print(f"navloop sweep: {sweep.name}: {len(sweep.cases)} cases x {len(tasks) // len(sweep.cases)} seeds, "
           f"{args.mode} mode, {engine.name} engine{where}, {engine.slots} workers -> {out}")  # fmt: skip
+    previous = signal.signal(signal.SIGTERM, _interrupt)
     try:
         outcomes = run_tasks(tasks, engine, store, sweep.name)
         checks = None
@@ -100,6 +107,7 @@ def run(args: argparse.Namespace) -> int:
             ros_tasks = [replace(t, mode="ros") for t in sample]
             checks = verify(batch, run_tasks(ros_tasks, engine, store, f"{sweep.name} --verify-ros"))
     finally:
+        signal.signal(signal.SIGTERM, previous)
         engine.close()
     settings = {"mode": args.mode, "engine": engine.name, "seeds": sorted({t.seed for t in tasks})}
     summary = summarize(sweep, outcomes, out, time.monotonic() - start, settings, checks, not args.no_plots)

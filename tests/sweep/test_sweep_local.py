@@ -11,7 +11,9 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 import yaml
+from progress_wait import tree, wait_until
 from sweep_helpers import HERE, REPO, env, navloop_sweep, small_sweep, sweep_command, task_results
 
 FAKE = f"{sys.executable} {HERE / 'fake_runner.py'}"
@@ -85,6 +87,21 @@ def test_ros_mode_failing_task_killed_worker_and_resume(tmp_path) -> None:
     assert [str(p) for p in kept] == [f"kept/h-2_100/seed-{s}/bag/metadata.yaml" for s in (1, 2)]
 
 
+def _cmdline(pid: int) -> str:
+    try:
+        return Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _alive(pid: int) -> bool:
+    """Running, not a zombie waiting for its parent's wait()."""
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
 def _processes_running(word: str) -> list[str]:
     found = []
     for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
@@ -97,9 +114,11 @@ def _processes_running(word: str) -> list[str]:
     return found
 
 
-def test_interrupted_sweep_stops_its_tasks_and_resumes(tmp_path) -> None:
-    """Ctrl-C (SIGINT) of ``navloop sweep``: the running runner is stopped, the command exits 130, the
-    finished tasks are kept, and the next invocation runs only the rest."""
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM], ids=["Ctrl-C", "SIGTERM"])
+def test_interrupted_sweep_stops_its_tasks_and_resumes(tmp_path, signum) -> None:
+    """Ctrl-C (SIGINT) or SIGTERM of ``navloop sweep``: the running runner is stopped, no worker or
+    runner process is left, the command exits 130 without a traceback, the finished tasks are kept (and
+    nothing of the interrupted one), and the next invocation runs only the rest."""
     sweep, out, calls = small_sweep(tmp_path, seeds=1), tmp_path / "out", tmp_path / "calls.txt"
     cmd = sweep_command(str(sweep), "--out", str(out), "--mode", "ros", "--runner", FAKE, "--jobs", "1")
     e = env(FAKE_RUNNER_CALLS=str(calls), FAKE_RUNNER_SLEEP="short_mms1-h-2_100")
@@ -108,10 +127,18 @@ def test_interrupted_sweep_stops_its_tasks_and_resumes(tmp_path) -> None:
     while not calls.with_suffix(".sleeping").exists():
         assert time.monotonic() < deadline and proc.poll() is None, proc.communicate()[0]
         time.sleep(0.1)
-    proc.send_signal(signal.SIGINT)
+    children = tree(proc.pid)  # the pool's workers, the runner, and what the runner started
+    assert any("fake_runner.py" in _cmdline(pid) for pid in children)
+    proc.send_signal(signum)
     text = proc.communicate(timeout=120.0)[0]
     assert proc.returncode == 130, text
+    assert "Traceback" not in text and "interrupted" in text.splitlines()[-1], text
+    # the pool's workers and the runner are gone when the sweep exits; the forkserver follows on the EOF
+    # of its parent's pipe
+    left = lambda: [_cmdline(pid) for pid in children if _alive(pid)]  # noqa: E731
+    wait_until(lambda: not left(), lambda: len(left()), 30.0, "the sweep's processes to exit")
     assert sorted(task_results(out, "ros")) == [("baseline", 1)]
+    assert not list(out.glob("*/ros/*.partial"))
     e.pop("FAKE_RUNNER_SLEEP")
     done = subprocess.run(cmd, env=e, cwd=REPO, capture_output=True, text=True, timeout=300.0)
     assert done.returncode == 0, done.stdout + done.stderr
