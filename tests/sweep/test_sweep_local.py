@@ -76,7 +76,7 @@ def test_ros_mode_failing_task_killed_worker_and_resume(tmp_path) -> None:
     assert all(line.endswith(" -") for line in lines)  # no ROS_DOMAIN_ID: each launcher locks its own
     done = task_results(out, "ros")
     assert sorted(done) == [("baseline", 1), ("baseline", 2)]
-    assert not _processes_running("fake_runner.py")  # the runner of the killed worker got SIGTERM
+    assert not _processes_running(f"FAKE_RUNNER_CALLS={calls}")  # the killed worker's runner got SIGTERM
     # resume: only the failed tasks run (their run directories kept this time)
     calls.unlink()
     res = navloop_sweep(*args, "--keep-bags", str(tmp_path / "kept"), **fake)
@@ -102,15 +102,18 @@ def _alive(pid: int) -> bool:
         return False
 
 
-def _processes_running(word: str) -> list[str]:
+def _processes_running(marker: str) -> list[str]:
+    """The command lines of this test's fake runners: ``python fake_runner.py ...`` with ``marker`` in
+    their environment (another worktree's sweep tests on the machine are not this test's)."""
     found = []
-    for cmdline in Path("/proc").glob("[0-9]*/cmdline"):
+    for environ in Path("/proc").glob("[0-9]*/environ"):
         try:
-            text = cmdline.read_bytes().replace(b"\0", b" ").decode(errors="replace")
+            ours = marker.encode() in environ.read_bytes().split(b"\0")
+            argv = (environ.parent / "cmdline").read_bytes().split(b"\0")
         except OSError:
             continue
-        if word in text:
-            found.append(text)
+        if ours and len(argv) > 1 and argv[1].endswith(b"fake_runner.py"):
+            found.append(b" ".join(argv).decode(errors="replace"))
     return found
 
 
