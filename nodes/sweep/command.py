@@ -15,19 +15,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("sweep", type=Path, help="sweep file (see nodes/sweep/spec.py)")
     parser.add_argument("--out", type=Path, help="sweep directory (default: bags/sweeps/<sweep name>)")
     parser.add_argument("--seeds", type=int, help="run seeds 1..N (default: the sweep file's seeds)")
-    parser.add_argument(
-        "--mode",
-        choices=MODES,
-        default="batch",
-        help="batch: the models alone, no ROS (default); ros: the full emulation, navloop run per task",
-    )
-    parser.add_argument("--engine", choices=ENGINES, default="local", help="where tasks run (default local)")
-    parser.add_argument(
-        "--scheduler", help=f"Dask scheduler address (default ${SCHEDULER_ENV}; none: a local cluster)"
-    )
-    parser.add_argument(
-        "--jobs", type=int, default=os.cpu_count() or 1, help="local workers (default: cores)"
-    )
+    add_task_arguments(parser)
     parser.add_argument(
         "--dashboard",
         metavar="HOST:PORT",
@@ -54,6 +42,23 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def _interrupt(signum, frame) -> None:
     """SIGTERM stops a sweep as Ctrl-C does: running tasks stopped, finished ones kept, exit 130."""
     raise KeyboardInterrupt
+
+
+def add_task_arguments(parser: argparse.ArgumentParser) -> None:
+    """How and where tasks run: --mode, --engine, --scheduler, --jobs (also ``navloop budget``'s)."""
+    parser.add_argument(
+        "--mode",
+        choices=MODES,
+        default="batch",
+        help="batch: the models alone, no ROS (default); ros: the full emulation, navloop run per task",
+    )
+    parser.add_argument("--engine", choices=ENGINES, default="local", help="where tasks run (default local)")
+    parser.add_argument(
+        "--scheduler", help=f"Dask scheduler address (default ${SCHEDULER_ENV}; none: a local cluster)"
+    )
+    parser.add_argument(
+        "--jobs", type=int, default=os.cpu_count() or 1, help="local workers (default: cores)"
+    )
 
 
 def run(args: argparse.Namespace) -> int:
