@@ -16,6 +16,11 @@ is done, recording ends when none of its topics has brought a message for ``quie
 If the bag cannot be written (a full disk), the recorder releases the disk space it held in reserve,
 closes the bag in place with every complete chunk (``nodes.bag.recover``) and stops with one line
 saying so: the launcher then stops the run.
+
+The live view (``nodes.roles.view``) is its side channel: with ``view_interval_s`` > 0 it runs the view
+model on the records it writes, in stamp order up to its trusted watermark, and writes the scene and
+plot series into the bag; with ``foxglove`` = ``HOST:PORT`` it also serves every message it writes on a
+Foxglove WebSocket server, and the simulated time with each ``/clock`` message.
 """
 
 from __future__ import annotations
@@ -27,12 +32,13 @@ import time
 from pathlib import Path
 from typing import Any
 
-from msgs_py.contract import PROGRESS, outputs_of, progress_topic
+from msgs_py.contract import CLOCK, PROGRESS, outputs_of, progress_topic
+from msgs_py.view import SCENE_TOPIC, encode_scene, encode_series, view_topics
 from nodes.bag import EPOCH_KEY, SCENARIO_KEY
 from nodes.bag.recover import recover
 from nodes.bag.writer import BagWriter
-from nodes.errors import UserError
-from nodes.sim.flow import ProducerView
+from nodes.errors import ConfigError, UserError
+from nodes.sim.flow import Inbox, ProducerView
 from nodes.sim.node import SimNode, run_node
 from nodes.sim.qos import RECORDED_QOS, reliable_keep_all
 
@@ -59,6 +65,8 @@ class RecorderNode(SimNode):
             "external": [""],
             "external_outputs": [""],
             "quiet_s": 30.0,
+            "view_interval_s": 0.0,
+            "foxglove": "",
         }
 
     def setup(self) -> None:
@@ -78,8 +86,10 @@ class RecorderNode(SimNode):
         self.last_external_wall = time.monotonic()
         qos = reliable_keep_all()
         self.recording = {}
-        for item in [i for i in self.param["topics"] if i]:
-            name, _, type_name = item.partition("=")
+        topics = dict(i.partition("=")[::2] for i in self.param["topics"] if i)
+        self.view = self._view()
+        self.live = self._live_view(topics)
+        for name, type_name in topics.items():
             self.bag.add_topic(name, type_name, RECORDED_QOS)
             # raw: the serialized bytes are written as they are; no publisher is required to exist
             self.recording[name] = self.node.create_subscription(
@@ -89,6 +99,8 @@ class RecorderNode(SimNode):
             self.node.create_subscription(
                 self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
             )
+        for name, type_name in view_topics(self.scenario.names).items() if self.view else ():
+            self.bag.add_topic(name, type_name, RECORDED_QOS)
         self.final_published: dict[str, int] = {}
 
     def _unmatched(self) -> list[str]:
@@ -104,20 +116,61 @@ class RecorderNode(SimNode):
         namespace, _, role = node.rpartition("/")
         return {f"{namespace}/{t.name}" for t in outputs_of(role) if t.producer == role}
 
+    def _view(self):
+        """The view model if the view is on; its inputs go through the inbox, ranked as it says."""
+        if self.param["view_interval_s"] <= 0:
+            return None
+        from nodes.roles.navigator.constellation import GpsConstellation
+        from nodes.roles.view.model import ViewModel
+
+        gps = GpsConstellation.from_epoch(self.scenario.epoch)
+        view = ViewModel(
+            self.scenario.names, self.param["view_interval_s"], self.scenario.duration_s, gps.positions
+        )
+        self.inbox = Inbox(view.topics)
+        self.view_decoders = {full: row.decode for full, (_, row) in view.inputs.items()}
+        return view
+
+    def _live_view(self, topics: dict[str, str]):
+        if not self.param["foxglove"]:
+            return None
+        from nodes.roles.view.server import LiveView, parse_address
+
+        host, port = parse_address(self.param["foxglove"])
+        if self.view:
+            topics = {**topics, **view_topics(self.scenario.names)}
+        try:
+            live = LiveView(host, port, topics)
+        except Exception as exc:  # foxglove raises its own error types for a busy or invalid address
+            raise ConfigError(
+                f"{self.name}: parameter foxglove: {host}:{port}: cannot serve: {exc}"
+            ) from None
+        self.log.info(f"Foxglove WebSocket server on ws://{host}:{live.port}")
+        return live
+
     def producers(self) -> dict[str, None]:
         """Every navloop producer, counting all the topics its records list."""
         return {n: None for n in self.param["nodes"] if n}
 
     def _writer_for(self, topic: str):
         external = any(topic in topics for topics in self.external.values())
+        decode = self.view_decoders.get(topic) if self.view else None
+        live, clock = self.live, topic == CLOCK.name
 
         def write(data: bytes) -> None:
             if self.write_error is not None:
                 return
+            stamp = cdr_stamp_ns(data)
             try:
-                self.bag.write(topic, cdr_stamp_ns(data), data)
+                self.bag.write(topic, stamp, data)
             except OSError as exc:  # raised from the spin loop (_pump), not from inside the executor
                 self.write_error = exc
+            if decode is not None:
+                self.inbox.push(self.codec.time_of(data), topic, decode(self.codec, data))
+            if live is not None:
+                live.log(topic, stamp, data)
+                if clock:
+                    live.time(stamp)
             self.watermarks.on_message(topic)
             if external:
                 self.last_external_wall = time.monotonic()
@@ -156,6 +209,18 @@ class RecorderNode(SimNode):
         self.watermarks.on_progress(rec)
 
     def process(self, events: list[tuple[float, str, Any]], through: float) -> None:
+        """The view's outputs up to ``through`` (its inputs are in the inbox), then the watermark."""
+        if self.view is not None and self.write_error is None:
+            for topic, record in self.view.step(self.inbox.pop_through(through), through):
+                data = (encode_scene if topic == SCENE_TOPIC else encode_series)(self.codec, record)
+                stamp = cdr_stamp_ns(data)
+                try:
+                    self.bag.write(topic, stamp, data)
+                except OSError as exc:
+                    self.write_error = exc
+                    return
+                if self.live is not None:
+                    self.live.log(topic, stamp, data)
         self.set_watermark(through)
 
     def _pump(self) -> None:
@@ -181,6 +246,9 @@ class RecorderNode(SimNode):
         self.close()
 
     def close(self) -> None:
+        if getattr(self, "live", None) is not None:
+            self.live.close()
+            self.live = None
         if getattr(self, "bag", None) is None:
             return
         if self.write_error is not None:  # an interrupt before the spin loop saw it
