@@ -65,6 +65,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="the onboard estimator to run (sets the scenario's onboard.estimator; default: the scenario's)",
     )
     parser.add_argument(
+        "--foxglove",
+        nargs="?",
+        const="127.0.0.1:8765",
+        metavar="[HOST:]PORT",
+        help="serve the run live to Foxglove on a WebSocket (default 127.0.0.1:8765; see README)",
+    )
+    parser.add_argument(
+        "--view-interval",
+        type=float,
+        metavar="S",
+        help="simulated seconds between two scenes of the view, recorded in the bag "
+        f"(default {VIEW_INTERVAL_S:g} with --foxglove, else no view)",
+    )
+    parser.add_argument(
         "--external-quiet-s",
         type=float,
         default=30.0,
@@ -90,6 +104,33 @@ def apply_network(args: argparse.Namespace) -> str:
     return mode
 
 
+VIEW_INTERVAL_S = 600.0
+
+
+def view_parameters(foxglove: str | None, interval: float | None) -> dict:
+    """The recorder's live-view parameters from ``--foxglove`` and ``--view-interval`` (checked)."""
+    from nodes.errors import UserError
+    from nodes.roles.view.server import is_loopback, parse_address
+
+    if interval is None:
+        interval = VIEW_INTERVAL_S if foxglove else 0.0
+    if interval < 0 or (interval == 0 and foxglove):
+        raise UserError(f"--view-interval {interval:g}: must be > 0 s")
+    params: dict = {"view_interval_s": float(interval)} if interval else {}
+    if foxglove:
+        try:
+            host, port = parse_address(foxglove)
+        except ValueError as exc:
+            raise UserError(f"--foxglove {exc}") from None
+        if not is_loopback(host):
+            print(
+                f"navloop: WARNING: --foxglove {host}:{port} serves the run beyond this machine",
+                file=sys.stderr,
+            )
+        params["foxglove"] = f"{host}:{port}"
+    return params
+
+
 def run(args: argparse.Namespace) -> int:
     from nodes.errors import UserError
     from nodes.launch.graph import build_graph
@@ -104,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
         raise UserError(f"--seed {seed}: must be an integer in 0..{SEED_MAX}")
     if args.rate < 0:
         raise UserError(f"--rate {args.rate}: must be >= 0")
+    view = view_parameters(args.foxglove, args.view_interval)
     if args.stall_timeout < 0:
         raise UserError(f"--stall-timeout {args.stall_timeout}: must be >= 0 (0: never)")
     if args.external_quiet_s < 0:
@@ -130,6 +172,7 @@ def run(args: argparse.Namespace) -> int:
         args.rate,
         tuple(args.external),
         args.external_quiet_s,
+        view,
     )
     outcome = supervise(
         graph, out, scenario, args, f"{scenario.name} ({', '.join(scenario.names)}), seed {seed}"
@@ -158,6 +201,9 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
         print(
             f'ROS domain {lock.domain}, network {mode} (to join: eval "$(navloop env --domain {lock.domain})")'
         )
+        address = next((p.params["foxglove"] for p in graph if p.params.get("foxglove")), None)
+        if address:
+            print(f"Foxglove: open ws://{address} (Open connection > Foxglove WebSocket)", flush=True)
         for p in graph:
             if p.external:
                 print(

@@ -98,12 +98,14 @@ def recorder(
     producers: list[str],
     external: list[str] = (),
     quiet_s: float = 0.0,
+    view: dict | None = None,
 ) -> Process:
     """The recorder of every topic. It waits for a publisher of each ``external`` node's estimate at
     start, and records them until they say they are done (their progress, if they publish it) or have
-    been quiet for ``quiet_s`` wall seconds after the rest."""
+    been quiet for ``quiet_s`` wall seconds after the rest. ``view``: its live-view parameters
+    (``view_interval_s``, ``foxglove``), if any."""
     topics = recorded_topics(spacecraft)
-    params = {"bag": bag_dir, "nodes": producers, "topics": topics}
+    params = {"bag": bag_dir, "nodes": producers, "topics": topics, **(view or {})}
     if external:
         params |= {
             "external": list(external),
@@ -149,6 +151,7 @@ def build_graph(
     rate: float = 0.0,
     external: tuple[str, ...] = (),
     quiet_s: float = 30.0,
+    view: dict | None = None,
 ) -> list[Process]:
     """A live run: recorder first, the nodes of every spacecraft, the clock driver last.
 
@@ -169,7 +172,7 @@ def build_graph(
         publishes=[CLOCK.name],
         watches=watched,
     )
-    rec = recorder(spacecraft, bag_dir, [*names, SIM_CLOCK], outside, quiet_s)
+    rec = recorder(spacecraft, bag_dir, [*names, SIM_CLOCK], outside, quiet_s, view)
     return wire([rec, *everyone, driver], scenario_path, seed)
 
 

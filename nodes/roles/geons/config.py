@@ -14,6 +14,9 @@ from nodes.config import parameters, require
 BURN_NOISE_MODES = ("knowledge", "reported")
 
 
+_POSITIVE = ("step_s", "sigma_pseudorange_m", "edit_ratio")  # and every init_sigma_*
+
+
 @dataclass(frozen=True)
 class GeonsConfig:
     # Integration (Table 1: 4th-order fixed-step Runge-Kutta, 30 s).
@@ -98,12 +101,9 @@ class GeonsConfig:
         require(self.reacquire_after_sets >= 0, "reacquire_after_sets", self.reacquire_after_sets, ">= 0")
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.type not in ("float", "float | None") or value is None:
-                continue
-            positive = f.name in ("step_s", "sigma_pseudorange_m", "edit_ratio") or f.name.startswith(
-                "init_sigma_"
-            )
-            if positive:
+            if not isinstance(value, int | float) or isinstance(value, bool):
+                continue  # the flags and the optional sigma (None) have no sign to check
+            if f.name in _POSITIVE or f.name.startswith("init_sigma_"):
                 require(value > 0, f.name, value, "> 0")
             elif not f.name.startswith("init_clock_"):
                 require(value >= 0, f.name, value, ">= 0")
