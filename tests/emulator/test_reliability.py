@@ -25,8 +25,8 @@ from emulator_helpers import (
 )
 
 from msgs_py.contract import GEONS_STATE, PSEUDORANGES
-from nodes.launch.domain import acquire_domain
 from nodes.errors import UserError
+from nodes.launch.domain import acquire_domain
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
 
