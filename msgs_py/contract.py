@@ -76,7 +76,7 @@ GEONS_ODOM = Topic(
     Codec.geons_odom, Codec.from_odometry, "the estimate for ROS tools",
 )  # fmt: skip
 GEONS_RESIDUALS = Topic(
-    "geons/residuals", "sensor_msgs/msg/PointCloud2", "geons", (), 8,
+    "geons/residuals", "sensor_msgs/msg/PointCloud2", "geons", (ANALYSIS,), 8,
     Codec.residuals, Codec.from_residuals, "per measurement: prn, prefit, postfit, edited",
 )  # fmt: skip
 DIAGNOSTICS = Topic(

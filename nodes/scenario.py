@@ -19,6 +19,9 @@ Schema (SI units, the unit in each field's name; angles in degrees where the nam
     uso_clock: {...}                 # USO truth clock (nodes.roles.truth_world.uso_clock.UsoClockParams)
     accelerometer: {...}             # thrust-acceleration knowledge errors (nodes.roles.gnc_averager)
     geons: {...}                     # the onboard filter (nodes.roles.geons.config.GeonsConfig)
+    analysis:
+      settle_s: 31919                # estimates before this (the filter's initial convergence) are left
+                                     # out of verdicts, maxima and consistency (default 0)
     spacecraft:                      # required, 1..4 of mms1..mms4
       - name: mms1
         initial:                     # exactly one of:
@@ -69,6 +72,7 @@ TOP_LEVEL = {
     "truth",
     "onboard",
     "spacecraft",
+    "analysis",
     *MODEL_SECTIONS,
 }
 TRUTH_STEPS = (1.0, 2.0, 5.0, 10.0)
@@ -104,6 +108,7 @@ class Scenario:
     estimator: str  # the onboard estimator's name (``nodes.roles.ESTIMATORS``)
     mapping: Mapping[str, Any] = field(repr=False)  # the file's content as loaded (for records and sweeps)
     warnings: tuple[str, ...] = ()  # what is valid but likely not meant (a burn cut by the end of the run)
+    settle_s: float = 0.0  # analysis.settle_s: the judged window starts here (model s)
 
     def spacecraft_named(self, name: str) -> SpacecraftConfig:
         for sc in self.spacecraft:
@@ -191,6 +196,12 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
         step in TRUTH_STEPS,
         f"must be one of {TRUTH_STEPS} (it must divide the 10-s GN&C marks)",
     )
+    analysis = f.sub("analysis", {})
+    analysis.known({"settle_s"})
+    settle = analysis.number("settle_s", 0.0)
+    analysis.check(
+        "settle_s", settle, 0.0 <= settle < duration, f"must be >= 0 and below duration_s ({duration!r})"
+    )
     onboard = f.sub("onboard", {})
     onboard.known({"force_model", "spacecraft", "estimator"})
     from nodes.roles import ESTIMATORS
@@ -230,6 +241,7 @@ def parse_scenario(mapping: Mapping[str, Any], path: Path) -> Scenario:
         estimator,
         dict(mapping),
         tuple(warnings),
+        settle,
     )
 
 

@@ -17,6 +17,8 @@ uso_clock:
   case: baseline  # seed Table 5, baseline MMS clock
 accelerometer:
   case: baseline  # seed Table 7 baseline (10 % of the Table 6 1-sigma values)
+analysis:
+  settle_s: 3600.0  # the first hour at perigee (8-12 SVs): convergence from Table 3/4's initial errors
 spacecraft:
   - name: mms1
     initial:

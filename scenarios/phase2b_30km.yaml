@@ -3,11 +3,12 @@
 # timeline are in scenarios/README.md. Units are in the field names (SI, degrees where _deg).
 name: phase2b_30km
 description: >-
-  Seed 000 Phase 2b, 1.2 x 25 Re, from perigee (the filter converges on the first perigee pass): the
-  baseline, a 30-km regular tetrahedron at the first apogee, M1 after leaving and M2 before
-  re-entering the 15-Re science region (2 m/s each), through the ~50-h coast until GPS returns.
+  Seed 000 Phase 2b, 1.2 x 25 Re, from the inbound 15-Re crossing (the filter tracks a whole perigee
+  pass before the first coast): the baseline, a 30-km regular tetrahedron at the first apogee, M1
+  after leaving and M2 before re-entering the 15-Re science region (2 m/s each), through the ~50-h
+  coast until GPS returns.
 epoch: "2017-05-15T00:00:00"  # GPS time scale
-duration_s: 518400.0
+duration_s: 550800.0
 seed: 1
 truth:
   output_step_s: 10  # force model: seed Table 1 truth column (the default)
@@ -17,40 +18,42 @@ uso_clock:
   case: baseline  # seed Table 5, baseline MMS clock
 accelerometer:
   case: baseline  # seed Table 7 baseline (10 % of the Table 6 1-sigma values)
+analysis:
+  settle_s: 31919.0  # verdicts from mms1's first perigee: the filter has tracked the pass in from 15 Re
 spacecraft:
   - name: mms1
     initial:
-      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 0.0}
+      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 201.128697254301}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 1.9925 m/s (rocket equation), 14.914 -> 14.880 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206130.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 1.9942 m/s (rocket equation), 14.881 -> 14.915 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 269300.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 1.9925 m/s (rocket equation), 14.914 -> 14.879 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 240690.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 1.9942 m/s (rocket equation), 14.881 -> 14.916 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 303680.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
   - name: mms2
     initial:
-      keplerian: {a_m: 83550430.14567414, e: 0.9083938157794438, i_deg: 27.99991345125795, raan_deg: 10.00008413329047, argp_deg: 150.0113938002645, nu_deg: 359.5269926982671}
-    properties: {mass_kg: 1140.0}
-    burns:
-      # M1: 1.9925 m/s (rocket equation), 14.916 -> 14.881 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206130.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 1.9942 m/s (rocket equation), 14.879 -> 14.914 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 269300.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
-  - name: mms3
-    initial:
-      keplerian: {a_m: 83552163.28609934, e: 0.9083955169385631, i_deg: 27.995289035082187, raan_deg: 9.982651212083647, argp_deg: 150.0210424557927, nu_deg: 359.7641646320562}
+      keplerian: {a_m: 83553603.64114031, e: 0.9083972839401986, i_deg: 28.00001493115755, raan_deg: 9.99994599191915, argp_deg: 150.01191000849113, nu_deg: 201.1256263872802}
     properties: {mass_kg: 1140.0}
     burns:
       # M1: 1.9925 m/s (rocket equation), 14.915 -> 14.881 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206130.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 1.9942 m/s (rocket equation), 14.880 -> 14.914 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 269300.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
-  - name: mms4
+      - {label: M1, kind: formation_maintenance, start_s: 240690.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 1.9942 m/s (rocket equation), 14.880 -> 14.915 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 303680.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+  - name: mms3
     initial:
-      keplerian: {a_m: 83557528.28007784, e: 0.9086958230121234, i_deg: 27.998361475040543, raan_deg: 9.994516795260449, argp_deg: 150.01027655454504, nu_deg: 359.75566418686435}
+      keplerian: {a_m: 83553590.71296942, e: 0.9083970672808807, i_deg: 27.995391079900052, raan_deg: 9.982682921019425, argp_deg: 150.02119648030182, nu_deg: 201.1271725138736}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 1.9925 m/s (rocket equation), 14.919 -> 14.884 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206130.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 1.9942 m/s (rocket equation), 14.883 -> 14.918 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 269300.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 1.9925 m/s (rocket equation), 14.915 -> 14.880 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 240690.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 1.9942 m/s (rocket equation), 14.881 -> 14.916 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 303680.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+  - name: mms4
+    initial:
+      keplerian: {a_m: 83553591.45224139, e: 0.9086913937047874, i_deg: 27.998382592695215, raan_deg: 9.994909232288526, argp_deg: 150.00994430383338, nu_deg: 201.08702639343562}
+    properties: {mass_kg: 1140.0}
+    burns:
+      # M1: 1.9925 m/s (rocket equation), 14.918 -> 14.883 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 240690.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 1.9942 m/s (rocket equation), 14.884 -> 14.919 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 303680.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}

@@ -3,10 +3,11 @@
 # timeline are in scenarios/README.md. Units are in the field names (SI, degrees where _deg).
 name: phase2b_30km_mms1
 description: >-
-  Seed 000 Phase 2b, 1.2 x 25 Re, from perigee (the filter converges on the first perigee pass):
-  MMS1 of the 30-km formation alone: M1 and M2 of 2 m/s, the ~50-h coast, GPS return.
+  Seed 000 Phase 2b, 1.2 x 25 Re, from the inbound 15-Re crossing (the filter tracks a whole perigee
+  pass before the first coast): MMS1 of the 30-km formation alone: M1 and M2 of 2 m/s, the ~50-h
+  coast, GPS return.
 epoch: "2017-05-15T00:00:00"  # GPS time scale
-duration_s: 518400.0
+duration_s: 550800.0
 seed: 1
 truth:
   output_step_s: 10  # force model: seed Table 1 truth column (the default)
@@ -16,13 +17,15 @@ uso_clock:
   case: baseline  # seed Table 5, baseline MMS clock
 accelerometer:
   case: baseline  # seed Table 7 baseline (10 % of the Table 6 1-sigma values)
+analysis:
+  settle_s: 31919.0  # verdicts from mms1's first perigee: the filter has tracked the pass in from 15 Re
 spacecraft:
   - name: mms1
     initial:
-      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 0.0}
+      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 201.128697254301}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 1.9925 m/s (rocket equation), 14.914 -> 14.880 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206130.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 1.9942 m/s (rocket equation), 14.881 -> 14.915 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 269300.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 1.9925 m/s (rocket equation), 14.914 -> 14.879 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 240690.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 1.9942 m/s (rocket equation), 14.881 -> 14.916 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 303680.0, duration_s: 129.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}

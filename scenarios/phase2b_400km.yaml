@@ -3,11 +3,11 @@
 # timeline are in scenarios/README.md. Units are in the field names (SI, degrees where _deg).
 name: phase2b_400km
 description: >-
-  Seed 000 Phase 2b, 1.2 x 25 Re, from perigee (the filter converges on the first perigee pass): a
-  400-km regular tetrahedron at the first apogee, M1 and M2 of 8 m/s, through the ~50-h coast until
-  GPS returns.
+  Seed 000 Phase 2b, 1.2 x 25 Re, from the inbound 15-Re crossing (the filter tracks a whole perigee
+  pass before the first coast): a 400-km regular tetrahedron at the first apogee, M1 and M2 of 8
+  m/s, through the ~50-h coast until GPS returns.
 epoch: "2017-05-15T00:00:00"  # GPS time scale
-duration_s: 518400.0
+duration_s: 550800.0
 seed: 1
 truth:
   output_step_s: 10  # force model: seed Table 1 truth column (the default)
@@ -17,40 +17,42 @@ uso_clock:
   case: baseline  # seed Table 5, baseline MMS clock
 accelerometer:
   case: baseline  # seed Table 7 baseline (10 % of the Table 6 1-sigma values)
+analysis:
+  settle_s: 31919.0  # verdicts from mms1's first perigee: the filter has tracked the pass in from 15 Re
 spacecraft:
   - name: mms1
     initial:
-      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 0.0}
+      keplerian: {a_m: 83553585.53, e: 0.9083969465648856, i_deg: 28.0, raan_deg: 10.0, argp_deg: 150.0, nu_deg: 201.128697254301}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 7.9960 m/s (rocket equation), 14.777 -> 14.636 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206640.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 7.9934 m/s (rocket equation), 14.661 -> 14.801 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 268550.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 7.9960 m/s (rocket equation), 14.778 -> 14.636 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 241190.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 7.9934 m/s (rocket equation), 14.660 -> 14.801 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 302930.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
   - name: mms2
     initial:
-      keplerian: {a_m: 83505470.4522615, e: 0.908354511057921, i_deg: 27.998785264133996, raan_deg: 10.001413598017864, argp_deg: 150.1520240906515, nu_deg: 353.70409195768957}
+      keplerian: {a_m: 83553826.20584738, e: 0.9084075838866017, i_deg: 28.000197563467587, raan_deg: 9.999296330447786, argp_deg: 150.1587732052156, nu_deg: 201.0869766770629}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 7.9960 m/s (rocket equation), 14.799 -> 14.659 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206640.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 7.9934 m/s (rocket equation), 14.638 -> 14.778 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 268550.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 7.9960 m/s (rocket equation), 14.801 -> 14.659 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 241190.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 7.9934 m/s (rocket equation), 14.637 -> 14.779 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 302930.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
   - name: mms3
     initial:
-      keplerian: {a_m: 83533235.18323061, e: 0.9083820642183943, i_deg: 27.93735338287082, raan_deg: 9.76831355978012, argp_deg: 150.28101611136017, nu_deg: 356.8565198311607}
+      keplerian: {a_m: 83553654.55278319, e: 0.9084042753956781, i_deg: 27.938725021171216, raan_deg: 9.768690499065162, argp_deg: 150.28303147766408, nu_deg: 201.1076029725384}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 7.9960 m/s (rocket equation), 14.788 -> 14.647 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206640.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M1: 7.9960 m/s (rocket equation), 14.789 -> 14.648 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 241190.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
       # M2: 7.9934 m/s (rocket equation), 14.649 -> 14.790 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 268550.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      - {label: M2, kind: formation_maintenance, start_s: 302930.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
   - name: mms4
     initial:
-      keplerian: {a_m: 83606701.14649524, e: 0.9123823340107613, i_deg: 27.978102169578168, raan_deg: 9.927383202970736, argp_deg: 150.13558077830743, nu_deg: 356.61273604169264}
+      keplerian: {a_m: 83553664.82706252, e: 0.9123250764072883, i_deg: 27.97846599325775, raan_deg: 9.932756102767604, argp_deg: 150.13117488149976, nu_deg: 200.57099438279468}
     properties: {mass_kg: 1140.0}
     burns:
-      # M1: 7.9960 m/s (rocket equation), 14.836 -> 14.695 Re (truth), descending after the first apogee
-      - {label: M1, kind: formation_maintenance, start_s: 206640.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
-      # M2: 7.9934 m/s (rocket equation), 14.697 -> 14.837 Re (truth), ascending after the perigee
-      - {label: M2, kind: formation_maintenance, start_s: 268550.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}
+      # M1: 7.9960 m/s (rocket equation), 14.837 -> 14.695 Re (truth), descending after the first apogee
+      - {label: M1, kind: formation_maintenance, start_s: 241190.0, duration_s: 517.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [-1, 0, 0]}
+      # M2: 7.9934 m/s (rocket equation), 14.696 -> 14.837 Re (truth), ascending after the perigee
+      - {label: M2, kind: formation_maintenance, start_s: 302930.0, duration_s: 515.0, thrust_n: 17.6, isp_s: 229.0, frame: vnb, direction: [1, 0, 0]}

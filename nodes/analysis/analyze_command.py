@@ -18,8 +18,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--settle-h",
         type=float,
-        default=0.0,
-        help="hours of initial filter convergence left out of the verdicts and maxima (default 0)",
+        default=None,
+        help="hours of initial filter convergence left out of the verdicts and maxima (default: the "
+        "scenario's analysis.settle_s, recorded in the bag; 0 if it has none)",
     )
     parser.add_argument("--no-plots", action="store_true", help="write report.json and report.md only")
     parser.add_argument(
@@ -36,7 +37,7 @@ def run(args: argparse.Namespace) -> int:
 
     if not args.predict_every_h > 0:
         raise UserError(f"--predict-every-h: must be > 0, got {args.predict_every_h}")
-    if not args.settle_h >= 0:
+    if args.settle_h is not None and not args.settle_h >= 0:
         raise UserError(f"--settle-h: must be >= 0, got {args.settle_h}")
     from nodes.config import output_directory
 
@@ -56,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
         predict_every=args.predict_every_h * 3600.0,
         make_plots=not args.no_plots,
         jobs=args.jobs,
-        settle_s=args.settle_h * 3600.0,
+        settle_s=None if args.settle_h is None else args.settle_h * 3600.0,
     )
     for v in report["verdicts"]:
         verdict = {True: "PASS", False: "FAIL", None: "n/a "}[v["passed"]]

@@ -23,7 +23,7 @@ import yaml
 
 from msgs_py import contract
 from msgs_py.codec import Codec
-from msgs_py.records import N_STATE
+from msgs_py.records import N_STATE, RESIDUAL_DTYPE
 from nodes.astro.time import Epoch
 from nodes.bag import EPOCH_KEY, SCENARIO_KEY
 from nodes.bag.reader import metadata
@@ -51,6 +51,11 @@ class SpacecraftSeries:
     est_cov: np.ndarray  # (p, 9, 9)
     n_used: np.ndarray  # (p,)
     n_edited: np.ndarray  # (p,)
+    # geons/residuals, one row per processed pseudorange (a set's rows share its time, in its order)
+    res_t: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) the set's time
+    res_prefit: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) m, sequential innovation
+    res_sigma: np.ndarray = field(default_factory=lambda: np.zeros(0))  # (w,) m, its predicted 1-sigma
+    res_edited: np.ndarray = field(default_factory=lambda: np.zeros(0, int))  # (w,) edit code
 
 
 @dataclass
@@ -164,6 +169,18 @@ def _estimates(recs: list) -> dict[str, np.ndarray]:
     }
 
 
+def _residuals(recs: list) -> dict[str, np.ndarray]:
+    """One row per processed pseudorange; a set's rows share its time."""
+    rows = [r.rows for r in recs]
+    cat = np.concatenate(rows) if rows else np.zeros(0, RESIDUAL_DTYPE)
+    return {
+        "res_t": np.repeat([r.t for r in recs], [len(r) for r in rows]).astype(float),
+        "res_prefit": cat["prefit"].astype(float),
+        "res_sigma": cat["innovation_sigma"].astype(float),
+        "res_edited": cat["edited"].astype(int),
+    }
+
+
 # How the analysis keeps the records of the topics it knows: SpacecraftSeries columns. Each group's
 # first column holds the times its columns are sorted by.
 COLUMNS: dict[str, Callable[[list], dict[str, np.ndarray]]] = {
@@ -182,6 +199,7 @@ COLUMNS: dict[str, Callable[[list], dict[str, np.ndarray]]] = {
         zip(("accel_t", "accel"), _vectors([a.t for a in recs], [a.accel for a in recs]), strict=True)
     ),
     contract.GEONS_STATE.name: _estimates,
+    contract.GEONS_RESIDUALS.name: _residuals,
 }
 
 

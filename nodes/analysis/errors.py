@@ -2,12 +2,14 @@
 
 Position/velocity errors in EME2000 and in the radial / along-track / cross-track (RTN) frame of the
 true orbit, clock bias / drift / drift-rate errors, the filter's formal 1-sigma for each (square roots of
-the covariance diagonal, rotated to RTN for the RTN sigmas), orbit radius in Re, SVs tracked, and the
-maneuver intervals seen on ``gnc/accel``.
+the covariance diagonal, rotated to RTN for the RTN sigmas), the normalised estimation error squared of
+position and velocity (NEES, eᵀ·P⁻¹·e with the 3x3 covariance block), orbit radius in Re, SVs tracked,
+and the maneuver intervals seen on ``gnc/accel``.
 """
 
 from __future__ import annotations
 
+import contextlib
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -48,6 +50,8 @@ class ErrorSeries:
     vel_sigma_rtn: np.ndarray  # (p, 3) m/s
     clock: np.ndarray  # (p, 3) bias s, drift s/s, drift rate s/s^2 (estimate - truth)
     clock_sigma: np.ndarray  # (p, 3)
+    pos_nees: np.ndarray  # (p,) eᵀ·P⁻¹·e of position (chi-square, 3 dof, for a consistent filter)
+    vel_nees: np.ndarray  # (p,)
     radius_re: np.ndarray  # (p,) true orbit radius, Earth radii
     n_used: np.ndarray  # (p,)
 
@@ -80,6 +84,20 @@ def _rotated_sigma(R: np.ndarray, cov: np.ndarray) -> np.ndarray:
     return np.sqrt(np.einsum("pij,pjk,pik->pi", R, cov, R))
 
 
+def _nees(err: np.ndarray, cov: np.ndarray) -> np.ndarray:
+    """eᵀ·P⁻¹·e per row; NaN where the block is singular."""
+    if not len(err):
+        return np.zeros(0)
+    try:
+        return np.einsum("pi,pi->p", err, np.linalg.solve(cov, err[..., None])[..., 0])
+    except np.linalg.LinAlgError:  # some block singular: row by row
+        out = np.full(len(err), np.nan)
+        for k in range(len(err)):
+            with contextlib.suppress(np.linalg.LinAlgError):
+                out[k] = err[k] @ np.linalg.solve(cov[k], err[k])
+        return out
+
+
 def errors(series: SpacecraftSeries, max_gap: float = 60.0) -> ErrorSeries:
     """Errors of every estimate that has truth around it (others are dropped)."""
     r, v = truth_at(series.truth_t, series.truth_r, series.truth_v, series.est_t, max_gap)
@@ -107,6 +125,8 @@ def errors(series: SpacecraftSeries, max_gap: float = 60.0) -> ErrorSeries:
         vel_sigma_rtn=_rotated_sigma(R, cov[:, 3:6, 3:6]),
         clock=x[:, 6:9] - clock_true,
         clock_sigma=sigma[:, 6:9],
+        pos_nees=_nees(pos, cov[:, :3, :3]),
+        vel_nees=_nees(vel, cov[:, 3:6, 3:6]),
         radius_re=np.linalg.norm(r, axis=1) / RE,
         n_used=series.n_used[keep],
     )

@@ -18,6 +18,7 @@ import numpy as np
 from nodes.analysis import requirements as req
 from nodes.analysis.bagio import Bag, SpacecraftSeries
 from nodes.analysis.errors import ErrorSeries, Maneuver, errors, maneuvers
+from nodes.analysis.filter_stats import filter_summary
 
 SCHEMA = "navloop-analysis/1"
 HOUR = 3600.0
@@ -42,7 +43,7 @@ def _rms(values: np.ndarray) -> float | None:
 
 
 def spacecraft_summary(
-    e: ErrorSeries, n_without_truth: int, n_settling: int, mans: list[Maneuver], series, sma
+    e: ErrorSeries, n_without_truth: int, n_settling: int, mans: list[Maneuver], series, sma, settle_s: float
 ) -> dict[str, Any]:
     rtn = ("radial", "along", "cross")
     peaks = {
@@ -75,6 +76,7 @@ def spacecraft_summary(
             "clock_bias_s": _rms(e.clock[:, 0]),
         },
         "consistency_3sigma_pct": req.consistency(e),
+        "filter": filter_summary(e, series, settle_s),
         "radius_re": {"min": float(e.radius_re.min()), "max": float(e.radius_re.max())} if len(e.t) else None,
         "svs_tracked": {
             "max": int(series.n_sv.max()) if len(series.n_sv) else 0,
@@ -83,6 +85,14 @@ def spacecraft_summary(
             "sets_with_none": int((series.n_sv == 0).sum()),
         },
     }
+
+
+def scenario_settle_s(scenario: dict[str, Any]) -> tuple[float, str]:
+    """The judged window's start from a bag's scenario mapping, and where it came from."""
+    value = (scenario.get("analysis") or {}).get("settle_s")
+    if isinstance(value, int | float) and not isinstance(value, bool) and value >= 0:
+        return float(value), "scenario analysis.settle_s"
+    return 0.0, "none"
 
 
 def _convergence_hint(v: req.Verdict, first_t: float) -> req.Verdict:
@@ -124,18 +134,22 @@ def analyze(
     predict_every: float = req.DAY,
     make_plots: bool = True,
     jobs: int | None = None,
-    settle_s: float = 0.0,
+    settle_s: float | None = None,
 ) -> dict[str, Any]:
     """Analyse a decoded bag; writes report.json, report.md and the plots into out_dir (nothing at all when
     it is None); returns the report.
 
     Verdicts, maxima and consistency use the estimates from ``settle_s`` on (the filter's initial
-    convergence excluded); the plots show everything. With ``jobs`` > 1 (default: the machine's cores)
+    convergence excluded; default: the scenario's ``analysis.settle_s``, else 0); the plots show
+    everything. With ``jobs`` > 1 (default: the machine's cores)
     the plots and the predictions from the start epochs share a pool of ``jobs`` processes (a given
     ``predictor`` must then pickle)."""
     out = None if out_dir is None else Path(out_dir)
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
+    settle_from = "--settle-h"
+    if settle_s is None:
+        settle_s, settle_from = scenario_settle_s(bag.scenario)
     series = list(bag.spacecraft.values())
     all_errs = [errors(s) for s in series]
     errs = [e.since(settle_s) for e in all_errs]
@@ -175,10 +189,11 @@ def analyze(
         "scenario": bag.scenario.get("name"),
         "epoch_gps": bag.epoch.to_iso("GPS", digits=3),
         "settle_h": _h(settle_s),
+        "settle_from": settle_from,
         "verdicts": [_verdict_json(v, bag.epoch) for v in verdicts],
         "spacecraft": {
             e.name: spacecraft_summary(
-                e, len(s.est_t) - len(a.t), len(a.t) - len(e.t), mans[e.name], s, smas[e.name]
+                e, len(s.est_t) - len(a.t), len(a.t) - len(e.t), mans[e.name], s, smas[e.name], settle_s
             )
             for e, a, s in zip(errs, all_errs, series, strict=True)
         },
@@ -262,6 +277,10 @@ def _fmt(value: float | None, unit: str) -> str:
     return f"{value:.4g} {unit}"
 
 
+def _mean_pct(d: dict) -> str:
+    return "–" if d["mean"] is None else f"{d['mean']:.3g} / {d['pct_below_95']:.1f}"
+
+
 def markdown(report: dict[str, Any]) -> str:
     """A person's summary: the verdict table first, then per-spacecraft figures and the plots."""
     lines = [f"# Navigation analysis: {report.get('scenario') or report['bag']}", ""]
@@ -274,7 +293,11 @@ def markdown(report: dict[str, Any]) -> str:
             f"| {when} | {v['where'] or '–'} | {verdict} |"
         )
     notes = [f"- {v['id']}: {v['note']}" for v in report["verdicts"] if v["note"]]
-    settle = f" Verdicts and maxima from {report['settle_h']:g} h on." if report["settle_h"] else ""
+    settle = (
+        f" Verdicts and maxima from {report['settle_h']:g} h on ({report['settle_from']})."
+        if report["settle_h"]
+        else ""
+    )
     lines += ["", *notes, "", f"Bag `{report['bag']}`, epoch {report['epoch_gps']} GPS.{settle}", ""]
     lines += [
         "| spacecraft | max RSS pos (m) @ h | max RSS vel (m/s) @ h | max clock bias (µs) @ h "
@@ -297,6 +320,21 @@ def markdown(report: dict[str, Any]) -> str:
         lines.append(
             f"| {name} | {at(mx['pos_rss_m'])} | {at(mx['vel_rss_m_s'])} | {at(mx['clock_bias_s'], 1e6)} "
             f"| {sma} | {pct} | {mans or '–'} |"
+        )
+    lines += [
+        "",
+        "| spacecraft | NEES pos mean / % below 95 % bound | NEES vel mean / % | NIS mean / % below 95 % bound "
+        "| used / residual-edited / low ray | longest run of rejected sets (ends @ h) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name, s in report["spacecraft"].items():
+        f = s["filter"]
+        npos, nvel, nis, m = f["nees"]["position"], f["nees"]["velocity"], f["nis"], f["measurements"]
+        run = f["rejected_sets"]
+        end = "" if run["longest_run_end_h"] is None else f" ({run['longest_run_end_h']:.2f})"
+        lines.append(
+            f"| {name} | {_mean_pct(npos)} | {_mean_pct(nvel)} | {_mean_pct(nis)} "
+            f"| {m['used']} / {m['residual_edited']} / {m['low_ray']} | {run['longest_run']}{end} |"
         )
     if report["pairs"]:
         lines += ["", "| pair | max relative error (m) @ h | worst error/threshold @ h |", "|---|---|---|"]

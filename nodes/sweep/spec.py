@@ -8,7 +8,7 @@ Sweep file (YAML)::
     seed: 1                            # one seed (the older form of ``seeds: [1]``; not with ``seeds``);
                                        # without either, the base scenario's own seed
     spacecraft: mms1                   # whose maxima the summary and bar charts show (default: first)
-    settle_h: 1.0                      # analyze --settle-h: initial convergence left out (default 0)
+    settle_h: 1.0                      # analyze --settle-h (default: the scenario's analysis.settle_s)
     baseline: baseline                 # the case the others are compared with (default: the case named
                                        # "baseline", else the first)
     cases:
@@ -60,7 +60,7 @@ class Sweep:
     cases: list[Case]
     seeds: list[int]
     spacecraft: str | None = None
-    settle_h: float = 0.0
+    settle_h: float | None = None  # None: each case scenario's analysis.settle_s
     baseline: str | None = None  # case name
 
     def scenario(self, case: Case) -> dict[str, Any]:
@@ -100,8 +100,9 @@ def load_sweep(path: str | Path) -> Sweep:
         spec.fail("base", f"cannot read {base_path}: {exc.strerror}", base_name)
     spec.check("base", base_name, isinstance(base, dict), f"{base_path} is not a scenario mapping")
     seeds = _seeds(spec, base)
-    settle = spec.number("settle_h", 0.0)
-    spec.check("settle_h", settle, settle >= 0, "must be a number of hours >= 0")
+    settle = spec.number("settle_h", None)
+    if settle is not None:
+        spec.check("settle_h", settle, settle >= 0, "must be a number of hours >= 0")
     entries = spec.each("cases")
     spec.check("cases", [], bool(entries), "a non-empty list of {name, set} is required")
     cases = [_case(base, entry) for entry in entries]

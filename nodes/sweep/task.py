@@ -45,6 +45,7 @@ SERIES = {
     "clock_bias_sigma_s": "s",
     "clock_drift_s_s": "s/s",
     "clock_drift_rate_s_s2": "s/s^2",
+    "pos_nees": "1",
 }
 
 
@@ -59,7 +60,7 @@ class Task:
     seed: int
     mode: str  # "batch" | "ros"
     scenario: dict[str, Any]  # the merged case scenario
-    settle_h: float  # analysis: hours of initial convergence left out of maxima and verdicts
+    settle_h: float | None  # analysis: hours of initial convergence left out (None: the scenario's)
     code_version: str  # of the client; a worker with other code refuses the task
     runner: tuple[str, ...] = DEFAULT_RUNNER  # ros mode: RUNNER CASE.yaml --seed N --out DIR
     keep_bags: str | None = None  # ros mode: directory (on the worker) where the run directory is kept
@@ -139,7 +140,8 @@ def _result(task: Task, bag) -> TaskResult:
     from nodes.analysis.errors import errors
     from nodes.analysis.report import analyze, report_json
 
-    report = analyze(bag, None, make_plots=False, jobs=1, settle_s=task.settle_h * 3600.0)
+    settle_s = None if task.settle_h is None else task.settle_h * 3600.0
+    report = analyze(bag, None, make_plots=False, jobs=1, settle_s=settle_s)
     series: dict[str, np.ndarray] = {}
     for name, s in bag.spacecraft.items():
         e = errors(s)
@@ -153,6 +155,7 @@ def _result(task: Task, bag) -> TaskResult:
             e.clock_sigma[:, 0],
             e.clock[:, 1],
             e.clock[:, 2],
+            e.pos_nees,
         )
         series.update({f"{name}/{k}": np.asarray(v, float) for k, v in zip(SERIES, columns, strict=True)})
     digest = {name: estimator_digest(s) for name, s in bag.spacecraft.items()}

@@ -9,10 +9,14 @@ Everything is deterministic; the YAML files are this script's output, so re-runn
 byte-identical files (tests/scenarios checks the figures independently, not through this script).
 
 Reference orbit (seed 000: Phase 2b, 1.2 x 25 Re; orientation i = 28, RAAN = 10, argp = 150 deg as in
-the project's Orekit reference case), EME2000, epoch 2017-05-15T00:00:00 GPS, at perigee (GPS in view, so
-the filter converges on the first perigee pass). a and e follow from the radii exactly (Re = 6378136.3 m).
+the project's Orekit reference case), EME2000, epoch 2017-05-15T00:00:00 GPS. a and e follow from the radii
+exactly (Re = 6378136.3 m). The Phase 2b runs start where the reference orbit descends through 15 Re
+before its perigee (osculating true anomaly from r = 15 Re), as the receiver switches on: the filter tracks
+a whole perigee pass (inbound 15 Re, perigee, outbound 15 Re) before the first coast, so every coast the
+verdicts judge begins from a converged filter. The analysis leaves the estimates before the first perigee
+out of the verdicts (``analysis.settle_s``, written into the files).
 
-Formation (a regular tetrahedron of side s at mms1's first apogee in the truth dynamics, t = 118 920 s):
+Formation (a regular tetrahedron of side s at mms1's first apogee in the truth dynamics):
 mms1 flies the reference orbit; in mms1's apogee frame (R radial, N orbit normal, T = N x R, along the
 velocity) the others sit at mms2 = s T, mms3 = s (T/2 + sqrt(3)/2 N), mms4 = s (T/2 + sqrt(3)/6 N +
 sqrt(2/3) R): the base triangle mms1-mms2-mms3 lies in the local horizontal plane, mms4 is the apex radially
@@ -75,6 +79,7 @@ PERIGEE_RE = 1.2
 APOGEE_RE = 25.0
 ANGLES_DEG = (28.0, 10.0, 150.0)  # i, RAAN, argp
 ROI_RE = 15.0  # Phase 2b science region and receiver power limit (seed Table 2)
+START_RE = 15.0  # Phase 2b runs start descending through this radius, before the first perigee
 THRUST_N = 17.6
 ISP_S = 229.0
 MASS_KG = 1140.0
@@ -89,7 +94,7 @@ class FormationCase:
     side_m: float
     dv_m_per_s: float  # each of M1 and M2
     margin_s: float  # M1 start after / M2 end before the 15-Re crossings
-    duration_s: float = 518400.0
+    duration_s: float = 550800.0  # 6.375 days: the third perigee pass and the climb out after it
 
 
 CASES = (
@@ -111,10 +116,20 @@ def period_s(a_m: float) -> float:
 REF_PERIOD_S = period_s(ellipse(PERIGEE_RE, APOGEE_RE)[0])
 
 
-def reference_state(apogee_re: float = APOGEE_RE) -> np.ndarray:
-    """(6,) EME2000 perigee state of the reference orbit at the epoch."""
-    r, v = keplerian_to_cartesian(*ellipse(PERIGEE_RE, apogee_re), *np.radians([*ANGLES_DEG, 0.0]))
+def inbound_true_anomaly_deg(radius_re: float, apogee_re: float = APOGEE_RE) -> float:
+    """Osculating true anomaly (deg, in (180, 360)) where the reference ellipse descends through radius_re."""
+    a, e = ellipse(PERIGEE_RE, apogee_re)
+    cos_nu = (a * (1.0 - e * e) / (radius_re * RE) - 1.0) / e
+    return 360.0 - math.degrees(math.acos(cos_nu))
+
+
+def reference_state(apogee_re: float = APOGEE_RE, nu_deg: float = 0.0) -> np.ndarray:
+    """(6,) EME2000 state of the reference orbit at the epoch, at true anomaly nu_deg (0: perigee)."""
+    r, v = keplerian_to_cartesian(*ellipse(PERIGEE_RE, apogee_re), *np.radians([*ANGLES_DEG, nu_deg]))
     return np.concatenate([r, v])
+
+
+START_NU_DEG = inbound_true_anomaly_deg(START_RE)
 
 
 def tetrahedron_offsets(side_m: float, r: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -128,12 +143,13 @@ def tetrahedron_offsets(side_m: float, r: np.ndarray, v: np.ndarray) -> np.ndarr
     return side_m * rtn @ np.array([R, T, N])
 
 
-def formation_initial_states(side_m: float) -> np.ndarray:
-    """(4, 6) EME2000 states at the epoch: mms1 the reference orbit, the others placed so that at mms1's
-    first apogee under the truth force model they form the tetrahedron (module docstring)."""
-    x0 = reference_state()
+def formation_initial_states(side_m: float) -> tuple[np.ndarray, float]:
+    """(4, 6) EME2000 states at the epoch: mms1 the reference orbit at the inbound 15-Re point, the others
+    placed so that at mms1's first apogee under the truth force model they form the tetrahedron (module
+    docstring); and that apogee's time (s)."""
+    x0 = reference_state(nu_deg=START_NU_DEG)
     t_apo = next(
-        t for t, kind in apsides(propagate(x0[None], [[]], 0.6 * REF_PERIOD_S), 0) if kind == "apogee"
+        t for t, kind in apsides(propagate(x0[None], [[]], 0.8 * REF_PERIOD_S), 0) if kind == "apogee"
     )
     x1 = propagate(x0[None], [[]], t_apo).states(np.array([t_apo]))[0, 0]
     r1, v1 = x1[:3], x1[3:]
@@ -143,7 +159,7 @@ def formation_initial_states(side_m: float) -> np.ndarray:
     states = np.concatenate([r, v], axis=1)
     states[1:] = truth_backward(states[1:], t_apo)
     states[0] = x0  # mms1 is the reference orbit exactly
-    return states
+    return states, t_apo
 
 
 def truth_backward(states: np.ndarray, t_from: float) -> np.ndarray:
@@ -238,16 +254,16 @@ def floor10(t: float) -> float:
 
 def design_formation(case: FormationCase) -> dict:
     """Initial states, burns (truth-model timing) and the timeline of one formation scenario."""
-    states = formation_initial_states(case.side_m)
+    states, t_apo = formation_initial_states(case.side_m)
     level = ROI_RE * RE
     T = REF_PERIOD_S
-    coast = radius_crossings(propagate(states, [[]] * len(states), 1.3 * T), level)
-    m1_start = ceil10(max(next(t for t, d in c if d < 0) for c in coast) + case.margin_s)
+    coast = radius_crossings(propagate(states, [[]] * len(states), 1.5 * T), level)
+    m1_start = ceil10(max(next(t for t, d in c if d < 0 and t > t_apo) for c in coast) + case.margin_s)
     m1_dur = burn_duration(case.dv_m_per_s, MASS_KG)
     mass2 = mass_after(m1_dur, MASS_KG)
     m2_dur = burn_duration(case.dv_m_per_s, mass2)
     after_m1 = radius_crossings(
-        propagate(states, [[burn(m1_start, m1_dur, -1.0)]] * len(states), 1.3 * T), level
+        propagate(states, [[burn(m1_start, m1_dur, -1.0)]] * len(states), 1.5 * T), level
     )
     m2_start = floor10(
         min(next(t for t, d in c if d > 0 and t > m1_start) for c in after_m1) - case.margin_s - m2_dur
@@ -263,16 +279,27 @@ def design_formation(case: FormationCase) -> dict:
     }
 
 
-def timeline(prop: TruthPropagator, burns: list[FiniteBurn], labels: list[str], gps_cut: bool) -> list:
-    """mms1's events (name, t): apsides, 15-Re crossings and burn starts/ends, in time order."""
+def timeline(prop: TruthPropagator, burns: list[FiniteBurn], labels: list[str], start: str) -> list:
+    """mms1's events (name, t): apsides, 15-Re crossings and burn starts/ends, in time order; ``start``
+    names the starting point (e.g. "perigee"); a Phase 2b start (inbound at 15 Re) adds receiver notes."""
+    gps_cut = start != "perigee"
     events = [(t, kind) for t, kind in apsides(prop, 0) if t > 1.0]
     for t, d in radius_crossings(prop, ROI_RE * RE)[0]:
         note = f" (receiver {'off' if d > 0 else 'on'})" if gps_cut else ""
-        events.append((t, f"{'ascends' if d > 0 else 'descends'} through 15 Re{note}"))
+        if t > 1.0:
+            events.append((t, f"{'ascends' if d > 0 else 'descends'} through 15 Re{note}"))
     for b, label in zip(burns, labels, strict=True):
         events += [(b.start_s, f"{label} start"), (b.end_s, f"{label} end")]
-    events += [(0.0, "start (perigee)"), (prop.duration, "end")]
+    events += [(0.0, f"start ({start})"), (prop.duration, "end")]
     return [(name, t) for t, name in sorted(events, key=lambda e: e[0])]
+
+
+PHASE2B_START = "descending through 15 Re, receiver on"
+
+
+def first_perigee_s(prop: TruthPropagator) -> float:
+    """mms1's first perigee (whole seconds): the Phase 2b verdicts start there (``analysis.settle_s``)."""
+    return float(math.floor(next(t for t, kind in apsides(prop, 0) if kind == "perigee")))
 
 
 def timeline_table(prop: TruthPropagator, events: list[tuple[str, float]]) -> str:
@@ -295,7 +322,8 @@ def report_formation(d: dict) -> None:
     case, prop, burns = d["case"], d["final_prop"], d["burns"]
     print(f"\n## {case.file}  (side {case.side_m / 1e3:g} km)")
     print("\n".join(burn_lines(["M1", "M2"], d)))
-    print(timeline_table(prop, timeline(prop, burns, ["M1", "M2"], True)))
+    print(timeline_table(prop, timeline(prop, burns, ["M1", "M2"], PHASE2B_START)))
+    print(f"analysis.settle_s (mms1's first perigee): {first_perigee_s(prop):.0f} s")
     two_body = propagate(d["states"], [burns] * 4, case.duration_s, TWO_BODY)
     for t, kind in apsides(prop, 0):
         if kind == "apogee":
@@ -353,11 +381,14 @@ def phase2a_design() -> dict:
     }
 
 
+PHASE2A_SETTLE_S = 3600.0
+
+
 def report_phase2a(d: dict) -> None:
     print("\n## phase2a_apogee_raising  (MMS1 alone)")
     print("\n".join(burn_lines(["AR1", "AR2"], d)))
     prop = propagate(d["state"][None], [d["burns"]], d["duration_s"])
-    print(timeline_table(prop, timeline(prop, d["burns"], ["AR1", "AR2"], False)))
+    print(timeline_table(prop, timeline(prop, d["burns"], ["AR1", "AR2"], "perigee")))
 
 
 # ---- YAML ------------------------------------------------------------------------------------------
@@ -371,10 +402,12 @@ def keplerian_yaml(x: np.ndarray) -> str:
     )
 
 
-def reference_keplerian_yaml(apogee_re: float) -> str:
+def reference_keplerian_yaml(apogee_re: float, nu_deg: float = 0.0) -> str:
     a, e = ellipse(PERIGEE_RE, apogee_re)
     i, raan, argp = ANGLES_DEG
-    return f"{{a_m: {a!r}, e: {e!r}, i_deg: {i!r}, raan_deg: {raan!r}, argp_deg: {argp!r}, nu_deg: 0.0}}"
+    return (
+        f"{{a_m: {a!r}, e: {e!r}, i_deg: {i!r}, raan_deg: {raan!r}, argp_deg: {argp!r}, nu_deg: {nu_deg!r}}}"
+    )
 
 
 def description_yaml(text: str) -> str:
@@ -414,6 +447,8 @@ uso_clock:
   case: baseline  # seed Table 5, baseline MMS clock
 accelerometer:
   case: baseline  # seed Table 7 baseline (10 % of the Table 6 1-sigma values)
+analysis:
+  settle_s: {settle!r}  # {settle_note}
 spacecraft:
 """
 
@@ -437,9 +472,11 @@ def formation_yaml(d: dict, names: tuple[str, ...], file: str, title: str, descr
         epoch=EPOCH,
         duration=case.duration_s,
         power="15.0  # Phase 2b: receiver off above 15 Re (seed Table 2)",
+        settle=first_perigee_s(d["final_prop"]),
+        settle_note="verdicts from mms1's first perigee: the filter has tracked the pass in from 15 Re",
     )
     for i, name in enumerate(names):
-        init = reference_keplerian_yaml(APOGEE_RE) if i == 0 else keplerian_yaml(d["states"][i])
+        init = reference_keplerian_yaml(APOGEE_RE, START_NU_DEG) if i == 0 else keplerian_yaml(d["states"][i])
         text += f"  - name: {name}\n    initial:\n      keplerian: {init}\n"
         text += f"    properties: {{mass_kg: {MASS_KG!r}}}\n    burns:\n{burns_yaml(burns, ['M1', 'M2'], notes(i))}\n"
     return text
@@ -463,6 +500,8 @@ def phase2a_yaml(d: dict) -> str:
         epoch=EPOCH,
         duration=d["duration_s"],
         power="null  # always on: Table 2's 15-Re cut is Phase 2b's; the seed's AR burns have GPS",
+        settle=PHASE2A_SETTLE_S,
+        settle_note="the first hour at perigee (8-12 SVs): convergence from Table 3/4's initial errors",
     )
     text += f"  - name: mms1\n    initial:\n      keplerian: {reference_keplerian_yaml(21.0)}\n"
     text += f"    properties: {{mass_kg: {MASS_KG!r}}}\n    burns:\n{burns_yaml(d['burns'], ['AR1', 'AR2'], notes)}\n"
@@ -472,7 +511,10 @@ def phase2a_yaml(d: dict) -> str:
 def write_all(designs: list[dict], p2a: dict) -> None:
     by_file = {d["case"].file: d for d in designs}
     d30, d400 = by_file["phase2b_30km"], by_file["phase2b_400km"]
-    base = "Seed 000 Phase 2b, 1.2 x 25 Re, from perigee (the filter converges on the first perigee pass): "
+    base = (
+        "Seed 000 Phase 2b, 1.2 x 25 Re, from the inbound 15-Re crossing (the filter tracks a whole "
+        "perigee pass before the first coast): "
+    )
     files = {
         "phase2b_30km": formation_yaml(
             d30,

@@ -8,7 +8,6 @@ name: table7_accel
 base: ../phase2b_30km_mms1.yaml
 seed: 1
 spacecraft: mms1
-settle_h: 1.0  # the first hour (initial convergence from Table 4's filter clock) is not judged
 cases:
   - name: baseline
     set:

@@ -25,6 +25,7 @@ from emulator_helpers import (
 )
 
 from msgs_py.contract import GEONS_STATE, PSEUDORANGES
+from nodes.errors import UserError
 from nodes.launch.domain import acquire_domain
 
 pytestmark = [pytest.mark.ros, pytest.mark.slow]
@@ -142,6 +143,14 @@ def test_kill_9_of_the_recorder_is_recoverable(tmp_path: Path) -> None:
     assert contiguous_truth(out) > 0  # those of the complete chunks: the run's first ones, in order
 
 
+def domain_is_free(domain: int) -> bool:
+    try:
+        acquire_domain(domain=domain).release()
+    except UserError:
+        return False
+    return True
+
+
 def test_nodes_die_with_a_killed_launcher(tmp_path: Path) -> None:
     """#14 item 4: SIGKILL of the launcher used to leave all six nodes running on the run's domain.
     The run is paced (--rate) so that it cannot end by itself while the test waits."""
@@ -153,6 +162,8 @@ def test_nodes_die_with_a_killed_launcher(tmp_path: Path) -> None:
     run.proc.kill()  # SIGKILL: the launcher gets no chance to stop its nodes itself
     run.proc.wait()
     wait_until(lambda: not run_processes(out), lambda: len(run_processes(out)), 60.0, "nodes to exit")
-    acquire_domain(domain=domain).release()  # free again only now that its last process is gone
+    # A process leaving /proc's cmdline listing may still hold its files (the kernel releases the
+    # address space before the descriptors): the lock must come free, within a stall limit.
+    wait_until(lambda: domain_is_free(domain), lambda: 0, 30.0, "the run's domain lock to be released")
     assert (out / "metadata.yaml").exists()  # the recorder closed its bag on the way out (SIGTERM)
     assert len(messages_by_topic(out)["/mms1/truth/odom"]) > 0

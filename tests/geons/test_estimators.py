@@ -73,8 +73,8 @@ def test_plain_ekf_restarts_bit_identically_from_its_checkpoint() -> None:
         np.array_equal(x.state, y.state) and np.array_equal(x.covariance, y.covariance)
         for x, y in zip(a, b, strict=True)
     )
-    with pytest.raises(ValueError, match=r"expected 'navloop\.ekf\.v1', got 'navloop\.geons\.v1'"):
-        PlainEkf.from_dict({**saved, "format": "navloop.geons.v1"}, DYN)
+    with pytest.raises(ValueError, match=r"expected 'navloop\.ekf\.v1', got 'navloop\.geons\.v2'"):
+        PlainEkf.from_dict({**saved, "format": "navloop.geons.v2"}, DYN)
 
 
 def test_a_scenario_selects_the_estimator(tmp_path: Path) -> None:

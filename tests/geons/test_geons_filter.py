@@ -76,8 +76,9 @@ def test_converges_from_table3_errors_on_a_perigee_pass():
 def test_nees_and_nis_consistent_over_monte_carlo():
     """Matched models (truth from the filter's own dynamics, clock model and process noise): the
     average NEES over 20 runs lies in its 95 % chi-square band at >= 90 % of the epochs, and the
-    innovations' NIS averages within the 95 % band of its chi-square (the innovation sequence is white)."""
-    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=1e-9)
+    innovations' NIS averages within the 95 % band of its chi-square (the innovation sequence is white).
+    Without underweighting, which trades this optimality for robustness (conservative by design)."""
+    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=1e-9, underweight_beta=0.0)
     Q = process_noise(cfg, 30.0)
     runs, n_ep = 20, 60
     nees = np.zeros((runs, n_ep + 1))
@@ -112,8 +113,9 @@ def _phase2b_sets(n_ep, t0=0.0, nu=-60.0, seed=2):
 
 def test_matches_full_covariance_joseph_oracle_through_coast_and_maneuver():
     """Same data through GeonsFilter (UD) and a Joseph-form full-P EKF: state and covariance agree,
-    through updates, a 10-s-average maneuver and a coast."""
-    cfg = GeonsConfig(output_interval_s=0)
+    through updates, a 10-s-average maneuver and a coast (the averages' own covariance as process noise:
+    the oracle's model)."""
+    cfg = GeonsConfig(output_interval_s=0, burn_noise="reported", underweight_beta=0.0)
     _, sets = _phase2b_sets(40)
     x0, P0 = perturbed_initial_state(_truth9(-60.0), cfg, component_rng(3, "mms1", "geons_init"))
     f = GeonsFilter(cfg, DYN, x0, P0, 0.0)
@@ -153,8 +155,8 @@ def test_clock_propagation_matches_eq4_and_eq6_in_closed_form():
 
 def test_stays_positive_definite_through_coast_then_dense_updates():
     """The Phase 2b pattern: 2.5 days without measurements, then dense updates; D stays > 0 and P
-    agrees with the full-covariance oracle."""
-    cfg = GeonsConfig(output_interval_s=0)
+    agrees with the full-covariance oracle (the optimal update: no underweighting)."""
+    cfg = GeonsConfig(output_interval_s=0, underweight_beta=0.0)
     t0 = 2.5 * 86400.0
     tr = truth_arc(_truth9(-60.0) * TO_INTERNAL, t0, 30, 30.0, DYN)
     sets = measurement_sets(tr, t0, 30.0, DYN, component_rng(5, "mms1", "test_gps"), 10.0)
@@ -239,8 +241,9 @@ def test_checkpoint_restart_is_bit_identical():
 
 def test_maneuver_averages_integrate_as_known_accelerations():
     """Six 10-s averages of a constant 1 mm/s^2 burn: the filter's velocity change matches a fine-step
-    reference integration, the velocity variance grows by Σ·(60 s)², and a late average is refused."""
-    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=0.0)
+    reference integration, the velocity variance grows by Σ·(60 s)² with each average's own covariance
+    as its noise (``burn_noise: reported``), and a late average is refused."""
+    cfg = GeonsConfig(output_interval_s=0, accel_noise_psd_m2_per_s3=0.0, burn_noise="reported")
     x9 = _truth9(-60.0)
     P0 = 1e-8 * initial_covariance(cfg)  # small, so that the burn's own noise dominates the change
     a = np.array([0.0, 1e-3, 0.0])
@@ -290,7 +293,9 @@ def test_outputs_periodic_and_per_set_in_si_units():
         ({"step": 30}, r"step: 30: unknown field \(known: accel_noise_psd_m2_per_s3,"),
         ({"use_receiver_sigma": 1}, "use_receiver_sigma: 1: expected true or false"),
         ({"clock_q2_s2_per_s3": -1e-26}, "clock_q2_s2_per_s3: -1e-26: must be >= 0"),
-        ({"clock_q3_s2_per_s5": "1e-38"}, "clock_q3_s2_per_s5: '1e-38': expected a finite number"),
+        ({"burn_noise": "exact"}, "burn_noise: 'exact': must be one of"),
+        ({"reacquire_after_sets": -1}, "reacquire_after_sets: -1: must be >= 0"),
+        ({"reacquire_after_sets": 2.5}, "reacquire_after_sets: 2.5: expected a whole number"),
     ],
 )
 def test_config_errors_name_field_and_value(d, message):
@@ -307,6 +312,8 @@ def test_config_from_dict_accepts_scenario_values():
     cfg = GeonsConfig.from_dict(section)
     assert cfg.step_s == 30.0 and cfg.edit_ratio == 16.0 and cfg.clock_q3_s2_per_s5 == 1e-38
     assert GeonsConfig.from_dict(cfg.to_dict()) == cfg
+    with pytest.raises(ValueError, match="clock_q3_s2_per_s5: '1e-38': expected a finite number"):
+        GeonsConfig.from_dict({"clock_q3_s2_per_s5": "1e-38"})  # text is never a number (nodes.config)
 
 
 def test_layout_extends_with_a_further_state():

@@ -106,15 +106,15 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
     ),
     "burn after the end": (
         _set("spacecraft.0.burns.1.start_s", 600000.0),
-        "spacecraft[mms1].burns[1].start_s: 600000.0: outside the run [0, 518400.0]",
+        "spacecraft[mms1].burns[1].start_s: 600000.0: outside the run [0, 550800.0]",
     ),
     "overlapping burns": (
-        _set("spacecraft.0.burns.1.start_s", 206200.0),
-        "spacecraft[mms1].burns: burns starting at 206130.0 s and 206200.0 s overlap",
+        _set("spacecraft.0.burns.1.start_s", 240760.0),
+        "spacecraft[mms1].burns: burns starting at 240690.0 s and 240760.0 s overlap",
     ),
     "unknown top-level field": (
         _set("durations_s", 1.0),
-        "durations_s: 1.0: unknown field (known: accelerometer, description,",
+        "durations_s: 1.0: unknown field (known: accelerometer, analysis, description,",
     ),
     "unknown receiver field": (
         _set("receiver", {"power_limit": 15.0}),
@@ -164,7 +164,7 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
     ),
     "run ending after 2038-01-19": (
         _set("epoch", "2038-01-15T00:00:00"),
-        "duration_s: 518400.0: the run would end after 2038-01-19T03:14:07 (GPS)",
+        "duration_s: 550800.0: the run would end after 2038-01-19T03:14:07 (GPS)",
     ),
     "epoch before 1972": (
         _set("epoch", "1971-12-31T00:00:00"),
@@ -188,7 +188,7 @@ CASES = {  # id -> (mutation, expected text after "<file>: ")
     ),
     "1 MN burn with Isp 1 s": (
         _all(_set("spacecraft.0.burns.0.thrust_n", 1e6), _set("spacecraft.0.burns.0.isp_s", 1.0)),
-        "spacecraft[mms1].burns: burn M1 at 206130.0 s (1000000.0 N, isp_s 1.0): the burns so far use "
+        "spacecraft[mms1].burns: burn M1 at 240690.0 s (1000000.0 N, isp_s 1.0): the burns so far use "
         "1.315e+07 kg of propellant, the spacecraft's whole mass_kg 1140.0",
     ),
     "USO bias of 1e9 s": (
@@ -284,11 +284,12 @@ def test_a_fifo_a_device_or_a_directory_is_refused_without_reading_it(tmp_path: 
 
 def test_a_burn_past_the_end_is_flown_in_part_with_a_warning(tmp_path: Path) -> None:
     mapping = yaml.safe_load(GOOD.read_text())
-    mapping["spacecraft"][0]["burns"][1]["start_s"] = 518400.0 - 29.0
+    end = mapping["duration_s"]
+    mapping["spacecraft"][0]["burns"][1]["start_s"] = end - 29.0
     path = tmp_path / "late_burn.yaml"
     path.write_text(yaml.dump(mapping, sort_keys=False))
     assert load_scenario(path).warnings == (
-        f"{path}: spacecraft[mms1].burns: burn M2 ends at 518500.0 s, after the run's end (518400.0 s): "
+        f"{path}: spacecraft[mms1].burns: burn M2 ends at {end + 100.0} s, after the run's end ({end} s): "
         "only its first 29 s are flown",
     )
     assert load_scenario(GOOD).warnings == ()
@@ -303,7 +304,7 @@ def test_missing_file(tmp_path: Path) -> None:
 
 def _navloop_run(argv_prefix: list[str], tmp_path: Path) -> tuple[subprocess.CompletedProcess, Path, Path]:
     bad = tmp_path / "bad.yaml"
-    bad.write_text(GOOD.read_text().replace("duration_s: 518400.0", 'duration_s: "6 days"'))
+    bad.write_text(GOOD.read_text().replace("duration_s: 550800.0", 'duration_s: "6 days"'))
     out = tmp_path / "run"
     proc = subprocess.run(
         [sys.executable, *argv_prefix, "run", str(bad), "--out", str(out)],

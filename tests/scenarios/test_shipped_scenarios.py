@@ -111,26 +111,38 @@ def test_mms1_alone_is_the_formation_mms1() -> None:
 
 # ---- orbit and formation ---------------------------------------------------------------------------
 @pytest.mark.parametrize("name", PHASE2B)
-def test_mms1_flies_the_1p2_by_25_re_reference_orbit_from_perigee(name: str) -> None:
+def test_mms1_starts_on_the_1p2_by_25_re_reference_orbit_inbound_at_15_re(name: str) -> None:
+    """The run starts as the receiver switches on, descending through 15 Re, so that the filter tracks a
+    whole perigee pass before the first coast; the verdicts start at the first perigee."""
     s = scenario(name)
     x0 = s.spacecraft_named("mms1").initial_state
     k = cartesian_to_keplerian(x0[:3], x0[3:])
     assert k.a * (1 - k.e) / RE == pytest.approx(1.2, rel=1e-12)
     assert k.a * (1 + k.e) / RE == pytest.approx(25.0, rel=1e-12)
     assert np.degrees([k.i, k.raan, k.argp]) == pytest.approx([28.0, 10.0, 150.0], abs=1e-9)
-    assert abs(x0[:3] @ x0[3:]) < 1e-6 * np.linalg.norm(x0[:3]) * np.linalg.norm(x0[3:])  # at perigee
-    half = math.pi * math.sqrt(k.a**3 / MU_EARTH)  # two-body: apogee half a period later at 25 Re
-    r, _ = kepler_propagate(x0[:3], x0[3:], half)
-    assert np.linalg.norm(r) / RE == pytest.approx(25.0, rel=1e-10)
+    assert np.linalg.norm(x0[:3]) / RE == pytest.approx(15.0, rel=1e-12) and x0[:3] @ x0[3:] < 0  # inbound
+    n = math.sqrt(MU_EARTH / k.a**3)
+    ecc = 2 * math.atan(math.sqrt((1 - k.e) / (1 + k.e)) * math.tan(k.nu / 2))
+    to_perigee = (2 * math.pi - (ecc - k.e * math.sin(ecc)) % (2 * math.pi)) / n  # two-body
+    r, _ = kepler_propagate(x0[:3], x0[3:], to_perigee)
+    assert np.linalg.norm(r) / RE == pytest.approx(1.2, rel=1e-9)
+    r, _ = kepler_propagate(x0[:3], x0[3:], to_perigee + math.pi / n)
+    assert np.linalg.norm(r) / RE == pytest.approx(25.0, rel=1e-9)
+    prop = truth(name, s.duration_s)
+    first_perigee = apsides(prop, 0, "perigee")[0]
+    assert 8 * 3600 < first_perigee < 10 * 3600
+    assert s.settle_s == math.floor(first_perigee)
 
 
 @pytest.mark.parametrize("name", list(SIDE_M))
 def test_regular_tetrahedron_at_the_first_apogee_in_the_truth_dynamics(name: str) -> None:
-    prop = truth(name, 150_000.0)  # before M1
+    prop = truth(name, 200_000.0)  # before M1
     t_apo = apsides(prop, 0, "apogee")[0]
-    assert 30 * 3600 < t_apo < 36 * 3600
+    assert 40 * 3600 < t_apo < 45 * 3600
     np.testing.assert_allclose(sides(prop, t_apo), SIDE_M[name], rtol=1e-3)
-    assert 24.5 < radius(prop, 0, t_apo) / RE < 25.0  # the Moon and J2 take ~0.2 Re off two-body's 25
+    assert (
+        24.5 < radius(prop, 0, t_apo) / RE < 25.5
+    )  # the Moon and J2 move it off two-body's 25 (+0.006 here)
 
 
 @pytest.mark.parametrize("name", list(SIDE_M))

@@ -12,6 +12,7 @@ from nodes.errors import ConfigError
 from nodes.sweep.spec import Case, case_scenario, load_sweep, seed_list, set_path
 
 SHORT = Path(__file__).parents[1] / "emulator" / "short_mms1.yaml"
+SHIPPED = Path(__file__).parents[2] / "scenarios" / "sweeps"
 
 BASE = {
     "name": "tiny",
@@ -103,3 +104,17 @@ def test_a_bad_override_is_reported_when_the_sweep_loads(tmp_path) -> None:
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(spec))
     with pytest.raises(ConfigError, match=r"s.yaml: cases\[1\] \(bad\).set: duration_s: -5"):
         load_sweep(tmp_path / "s.yaml")
+
+
+@pytest.mark.parametrize("path", sorted(SHIPPED.glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_shipped_sweep_loads_and_each_case_changes_only_what_it_names(path) -> None:
+    """Each case scenario parses (load_sweep validates it), the cases differ from one another, and a
+    case differs from the base scenario only in the sections its ``set`` names (and its name)."""
+    sweep = load_sweep(path)
+    merged = [sweep.scenario(c) for c in sweep.cases]
+    runs = [{k: v for k, v in m.items() if k != "name"} for m in merged]
+    assert all(a != b for i, a in enumerate(runs) for b in runs[i + 1 :]), "two cases run the same scenario"
+    for case, scenario in zip(sweep.cases, merged, strict=True):
+        changed = {k for k in set(scenario) | set(sweep.base) if scenario.get(k) != sweep.base.get(k)}
+        named = {str(dotted).split(".")[0] for dotted in case.overrides}
+        assert changed - {"name"} <= named, (case.name, changed)

@@ -1,8 +1,9 @@
 """A deliberately simple second onboard estimator: a plain extended Kalman filter over GEONS's models.
 
-The same time grid, dynamics, clock model, process noise, measurement model and edit rules as GEONS
-(``estimator.OnboardEstimator``), with the full covariance matrix instead of its UD factors: P = Φ P Φᵀ +
-Q over a step, and Joseph's form P = (I - K h) P (I - K h)ᵀ + K r Kᵀ for each scalar measurement. On the
+The same time grid, dynamics, clock model, process noise, measurement model, edit rules, set test,
+underweighting and re-acquisition as GEONS (``estimator.OnboardEstimator``), with the full covariance
+matrix instead of its UD factors: P = Φ P Φᵀ + Q over a step, and Joseph's form
+P = (I - K h) P (I - K h)ᵀ + K r Kᵀ for each scalar measurement. On the
 same inputs it agrees with GEONS to rounding; a scenario selects it with ``onboard.estimator: ekf``.
 """
 
@@ -13,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from nodes.roles.geons.estimator import OnboardEstimator
+from nodes.roles.geons.ud import ud_factor
 
 
 class PlainEkf(OnboardEstimator):
@@ -36,6 +38,16 @@ class PlainEkf(OnboardEstimator):
         self.x += gain * residual
         A = np.eye(len(gain)) - np.outer(gain, h)
         self.P = A @ self.P @ A.T + r * np.outer(gain, gain)
+
+    def _hph(self, H: np.ndarray) -> np.ndarray:
+        return H @ self.P @ H.T
+
+    def _ud(self) -> tuple[np.ndarray, np.ndarray]:
+        return ud_factor(self.P)
+
+    def _scale_covariance(self, s: np.ndarray) -> None:
+        root = np.sqrt(s)
+        self.P *= np.outer(root, root)
 
     @property
     def covariance(self) -> np.ndarray:

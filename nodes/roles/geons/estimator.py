@@ -10,10 +10,16 @@ the ``GeonsOutput`` records it passed, in time order; ``counters`` feeds the hea
 steps of ``step_s`` on absolute multiples, cut only at requested stops, output times and maneuver
 marks, so the trajectory never depends on where the caller stops), the state's time update (the onboard
 dynamics and the clock transition, ``nodes.astro``), the process noise, the measurement loop over the
-record's measurement model (``measurements``: predicted values, partials, noise and its own edit rules;
-sequential scalar updates, then the residual-ratio test), the outputs and the checkpoint. A subclass keeps the covariance its own way (``GeonsFilter``: UD factors;
-``ekf.PlainEkf``: the full matrix) through five methods: ``_set_covariance``, ``_time_update``,
-``_innovation``, ``_measurement_update``, ``covariance``.
+record's measurement model (``measurements``: predicted values, partials, noise and its own edit rules),
+the outputs and the checkpoint. A subclass keeps the covariance its own way (``GeonsFilter``: UD factors;
+``ekf.PlainEkf``: the full matrix) through its methods ``_set_covariance``, ``_time_update``,
+``_innovation``, ``_measurement_update``, ``_hph``, ``_ud``, ``_scale_covariance`` and ``covariance``.
+
+Maneuvers: the process noise of each GN&C 10-s average comes from the accelerometer's knowledge errors
+correlated over the burn (``burn_noise``; a burn is a run of averages whose marks are 10 s apart).
+Measurements: sequential scalar updates with the residual edit against the full innovation variance,
+each set also tested jointly against its a-priori covariance, underweighting when the prior dominates a
+measurement's noise, and the re-acquisition rule after a run of rejected sets (``editing``).
 """
 
 from __future__ import annotations
@@ -26,12 +32,20 @@ import numpy as np
 from msgs_py.records import EDIT_NONE, EDIT_RESIDUAL, RESIDUAL_DTYPE, AveragedAcceleration, PseudorangeSet
 from nodes.astro.clock import clock_noise_covariance, clock_transition_matrix
 from nodes.astro.constants import C_LIGHT
+from nodes.roles.geons.burn_noise import BurnKnowledge, burn_accel_covariance
 from nodes.roles.geons.config import GeonsConfig
+from nodes.roles.geons.editing import (
+    RejectionRun,
+    consistent_subset,
+    reacquisition_scales,
+    underweighted_variance,
+)
 from nodes.roles.geons.measurement import PseudorangeModel
 from nodes.roles.geons.outputs import GeonsOutput
 from nodes.roles.geons.state import NAV9, StateLayout
 
 ACCEL_AVERAGE_S = 10.0  # length of one GN&C acceleration average (seed 000, Table 1)
+_COUNTERS = ("n_steps", "n_sets", "n_used", "n_edited", "n_rejected", "n_reacquisitions")
 _T_EPS = 1e-9  # s; time comparisons tolerance (far below any step)
 
 
@@ -111,6 +125,10 @@ class OnboardEstimator:
         self.n_used = 0
         self.n_edited = 0
         self.n_rejected = 0
+        self.n_reacquisitions = 0
+        self.rejections = RejectionRun(config.reacquire_after_sets)
+        self._burn_mark = -math.inf  # the last acceleration average's mark, and its index in its burn
+        self._burn_k = 0
 
     # ----- the covariance, the subclass's own ---------------------------------------------------
     def _set_covariance(self, P: np.ndarray) -> None:
@@ -127,6 +145,18 @@ class OnboardEstimator:
 
     def _measurement_update(self, h: np.ndarray, r: float, residual: float, reuse: Any) -> None:
         """The scalar update of x and P by one measurement z = h x + v, var(v) = r."""
+        raise NotImplementedError
+
+    def _hph(self, H: np.ndarray) -> np.ndarray:
+        """H P H^T (m, m) for the partials H (m, n)."""
+        raise NotImplementedError
+
+    def _ud(self) -> tuple[np.ndarray, np.ndarray]:
+        """UD factors of P (the re-acquisition searches its scale on them)."""
+        raise NotImplementedError
+
+    def _scale_covariance(self, s: np.ndarray) -> None:
+        """P <- diag(sqrt(s)) P diag(sqrt(s)) for per-state variance scale factors s (n,)."""
         raise NotImplementedError
 
     @property
@@ -161,10 +191,7 @@ class OnboardEstimator:
                 f"already at t={self.t}; apply averages before propagating past their interval"
             )
         accel = np.asarray(avg.accel, dtype=float)
-        if self.config.maneuver_accel_sigma_m_per_s2 is None:
-            cov = np.asarray(avg.covariance, dtype=float)
-        else:
-            cov = self.config.maneuver_accel_sigma_m_per_s2**2 * np.eye(3)
+        cov = self._average_covariance(avg.t_mark, accel, np.asarray(avg.covariance, dtype=float))
         if (
             accel.shape != (3,)
             or cov.shape != (3, 3)
@@ -176,6 +203,27 @@ class OnboardEstimator:
         outputs = self._advance(t_start, None, None)
         outputs += self._advance(avg.t_mark, accel, cov)
         return outputs
+
+    def _average_covariance(self, t_mark: float, accel: np.ndarray, reported: np.ndarray) -> np.ndarray:
+        """The process-noise covariance (m/s²)² of one 10-s average (``GeonsConfig.burn_noise``)."""
+        cfg = self.config
+        new_burn = t_mark - self._burn_mark > 1.5 * ACCEL_AVERAGE_S
+        self._burn_k = 1 if new_burn else self._burn_k + 1
+        self._burn_mark = t_mark
+        if cfg.maneuver_accel_sigma_m_per_s2 is not None:
+            return cfg.maneuver_accel_sigma_m_per_s2**2 * np.eye(3)
+        if cfg.burn_noise == "reported":
+            return reported
+        knowledge = BurnKnowledge(
+            cfg.burn_direction_sigma_deg,
+            cfg.burn_magnitude_bias_ug,
+            cfg.burn_scale_factor_percent,
+            cfg.burn_temperature_ug,
+            cfg.burn_magnitude_drift_um_s_sqrt_s,
+        )
+        if not np.isfinite(accel).all():
+            return np.full((3, 3), np.nan)  # reported as a bad average by the caller
+        return burn_accel_covariance(knowledge, accel, self._burn_k, ACCEL_AVERAGE_S)
 
     def _advance(
         self, t_end: float, accel: np.ndarray | None, accel_cov: np.ndarray | None, exact: bool = True
@@ -236,7 +284,10 @@ class OnboardEstimator:
 
         Sequential scalar updates in the set's order, linearised about the set's a-priori state (the
         range curvature over one update, < 1 cm, is negligible); a measurement the model's own rules
-        edit (invalid, ray too low) is not used, then the residual ratio test edits the rest.
+        edit (invalid, ray too low) is not used, then the residual ratio test edits the rest. The set is
+        first tested as a whole against the a-priori covariance, which after a run of
+        ``reacquire_after_sets`` rejected sets is inflated first (``editing``); an update uses the
+        underweighted variance when the prior dominates the measurement's noise.
         """
         if abs(self.t - ps.t) > _T_EPS:
             raise ValueError(f"update: filter is at t={self.t}, measurement set at t_tag={ps.t}")
@@ -244,7 +295,12 @@ class OnboardEstimator:
         lin = model.linearize(self.x, ps)
         res = np.zeros(len(lin.z), RESIDUAL_DTYPE)
         res["prn"] = lin.ids
+        cfg = self.config
         x_prior = self.x.copy()
+        tested = lin.edits == EDIT_NONE
+        nu = lin.z[tested] - lin.predicted[tested]
+        consistent = self._test_set(nu, lin.H[tested], lin.variance[tested]) if tested.any() else None
+        prior = (self.state, self.covariance)
         prefit, innov_var, edited = [], [], []
         for i in range(len(lin.z)):
             resid = lin.z[i] - lin.predicted[i] - lin.H[i] @ (self.x - x_prior)
@@ -253,10 +309,12 @@ class OnboardEstimator:
             innov_var.append(s)
             if lin.edits[i] != EDIT_NONE:
                 edited.append(lin.edits[i])
-            elif resid * resid > self.config.edit_ratio * s:
+            elif resid * resid > cfg.edit_ratio * s:
                 edited.append(EDIT_RESIDUAL)
             else:
-                self._measurement_update(lin.H[i], lin.variance[i], resid, reuse)
+                var = lin.variance[i]
+                r = underweighted_variance(var, s - var, cfg.underweight_beta, cfg.underweight_ratio)
+                self._measurement_update(lin.H[i], r, resid, reuse)
                 edited.append(EDIT_NONE)
         res["prefit"], res["innovation_sigma"], res["edited"] = prefit, np.sqrt(innov_var), edited
         res["postfit"] = lin.z - model.predict(self.x, lin)
@@ -267,7 +325,26 @@ class OnboardEstimator:
         self.n_used += n_used
         self.n_edited += n_edited
         self.n_rejected += n_rejected
-        return self.output("measurement", res, n_used, n_edited, n_rejected)
+        all_edited = n_used == 0 and n_edited > 0
+        self.rejections.record(None if consistent is None else all_edited or not consistent)
+        return self.output("measurement", res, n_used, n_edited, n_rejected, prior)
+
+    def _test_set(self, nu: np.ndarray, H: np.ndarray, r: np.ndarray) -> bool:
+        """The set's joint test against the a-priori covariance, and the re-acquisition after a run of
+        rejected sets (``editing``): True if the set (now) passes."""
+        consistent, keep = consistent_subset(nu, self._hph(H), r, self.config.edit_ratio)
+        if not self.rejections.reacquire:
+            return consistent
+        lay = self.layout
+        blocks = [np.zeros(lay.n, bool) for _ in range(3)]  # clock, orbit, all states
+        blocks[0][lay["clock"]] = True
+        blocks[1][lay["position"]] = blocks[1][lay["velocity"]] = True
+        blocks[2][:] = True
+        s = reacquisition_scales(*self._ud(), H[keep], nu[keep], r[keep], self.config.edit_ratio, blocks)
+        if np.any(s > 1.0):
+            self._scale_covariance(s)
+            self.n_reacquisitions += 1
+        return True
 
     def process(self, ps: PseudorangeSet) -> list[GeonsOutput]:
         """Propagate to exactly ps.t_tag, then update(ps): the periodic outputs on the way, then the
@@ -283,12 +360,15 @@ class OnboardEstimator:
         return self.x * self.layout.to_output
 
     def counters(self) -> dict[str, int]:
-        """Measurement sets and measurements so far: used, residual-edited, rejected by the model's rules."""
+        """Measurement sets and measurements so far: used, residual-edited, rejected by the model's
+        rules; the current run of rejected sets and the re-acquisitions."""
         return {
             "sets": self.n_sets,
             "used": self.n_used,
             "edited": self.n_edited,
             "rejected": self.n_rejected,
+            "rejected_sets_in_a_row": self.rejections.length,
+            "reacquisitions": self.n_reacquisitions,
         }
 
     def output(
@@ -298,6 +378,7 @@ class OnboardEstimator:
         n_used: int = 0,
         n_edited: int = 0,
         n_rejected: int = 0,
+        prior: tuple[np.ndarray, np.ndarray] | None = None,
     ) -> GeonsOutput:
         return GeonsOutput(
             t=self.t,
@@ -309,6 +390,8 @@ class OnboardEstimator:
             n_used=n_used,
             n_edited=n_edited,
             n_rejected=n_rejected,
+            prior_state=None if prior is None else prior[0],
+            prior_covariance=None if prior is None else prior[1],
         )
 
     def _covariance_fields(self) -> dict[str, Any]:
@@ -328,9 +411,9 @@ class OnboardEstimator:
             "x": self.x.tolist(),
             **self._covariance_fields(),
             "next_output": None if math.isinf(self._next_output) else self._next_output,
-            "counters": {
-                k: getattr(self, k) for k in ("n_steps", "n_sets", "n_used", "n_edited", "n_rejected")
-            },
+            "counters": {k: getattr(self, k) for k in _COUNTERS},
+            "rejection_run": [self.rejections.length, self.rejections.longest],
+            "burn": [None if math.isinf(self._burn_mark) else self._burn_mark, self._burn_k],
         }
 
     @classmethod
@@ -351,4 +434,7 @@ class OnboardEstimator:
         self._next_output = math.inf if data["next_output"] is None else float(data["next_output"])
         for k, v in data["counters"].items():
             setattr(self, k, int(v))
+        self.rejections.length, self.rejections.longest = (int(v) for v in data["rejection_run"])
+        mark, self._burn_k = data["burn"]
+        self._burn_mark = -math.inf if mark is None else float(mark)
         return self

@@ -18,9 +18,15 @@ interval lies inside one 30-s grid cell (30 is a multiple of 10). ``apply_accele
 t_mark - 10 (cutting that cell there) and integrates exactly the 10-s interval as one RK4 step with the
 average as a constant extra acceleration; the next interval or the coast resumes from t_mark. The
 average's knowledge error, constant over the interval, enters as process noise G·Σ·Gᵀ with
-G = [dt²/2·I; dt·I]. (An output interval that is not a multiple of 10 s would split an interval in two
-steps whose noise is then taken as independent: slightly optimistic.) An average must be applied before
-the filter propagates past its interval's start (``LateAccelerationError`` otherwise).
+G = [dt²/2·I; dt·I], Σ from the accelerometer's knowledge errors correlated over the burn
+(``burn_noise``; a burn is a run of averages whose marks are 10 s apart). (An output interval that is
+not a multiple of 10 s would split an interval in two steps whose noise is then taken as independent:
+slightly optimistic.) An average must be applied before the filter propagates past its interval's start
+(``LateAccelerationError`` otherwise).
+
+Measurements: sequential scalar updates with the residual edit against the full innovation variance,
+each set also tested jointly against its a-priori covariance, underweighting when the prior dominates a
+measurement's noise, and the re-acquisition rule after a run of rejected sets (``editing``).
 """
 
 from __future__ import annotations
@@ -29,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from nodes.roles.geons.editing import scale_ud
 from nodes.roles.geons.estimator import OnboardEstimator
 from nodes.roles.geons.ud import bierman_update, thornton_update, ud_factor, ud_to_cov
 
@@ -36,7 +43,7 @@ from nodes.roles.geons.ud import bierman_update, thornton_update, ud_factor, ud_
 class GeonsFilter(OnboardEstimator):
     """UD EKF. ``x0``/``P0`` are in SI output units (m, m/s, s, s/s, s/s²; the layout's order)."""
 
-    FORMAT = "navloop.geons.v1"
+    FORMAT = "navloop.geons.v2"
 
     def __init__(self, *args, **kwargs) -> None:
         self._noise_cache: dict[float, tuple[np.ndarray, np.ndarray]] = {}  # dt -> UD factors of Q
@@ -50,16 +57,25 @@ class GeonsFilter(OnboardEstimator):
         self.U, self.d = thornton_update(self.U, self.d, phi, G, q)
 
     def _process_noise(self, dt: float, accel_cov: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
-        """Q over one step as (G, q) with Q = G·diag(q)·Gᵀ (UD factors of Q, zero-variance columns
-        dropped); cached per dt when there is no maneuver."""
-        if accel_cov is None and dt in self._noise_cache:
-            return self._noise_cache[dt]
-        G, q = ud_factor(self.process_noise(dt, accel_cov))
-        keep = q > 0.0
-        result = (np.ascontiguousarray(G[:, keep]), q[keep])
-        if accel_cov is None and len(self._noise_cache) < 16:
-            self._noise_cache[dt] = result
-        return result
+        """Q over one step as (G, q) with Q = G·diag(q)·Gᵀ: the UD factors of the white-noise and clock
+        parts (zero-variance columns dropped, cached per dt), plus, during a maneuver, one column per
+        eigenvector of the average's 3x3 covariance (a constant acceleration error over the step:
+        G = [dt²/2·v; dt·v], exact and positive semi-definite whatever the covariance's rank)."""
+        if dt not in self._noise_cache:
+            G, q = ud_factor(self.process_noise(dt, None))
+            keep = q > 0.0
+            if len(self._noise_cache) >= 16:
+                self._noise_cache.clear()
+            self._noise_cache[dt] = (np.ascontiguousarray(G[:, keep]), q[keep])
+        G, q = self._noise_cache[dt]
+        if accel_cov is None:
+            return G, q
+        lam, vec = np.linalg.eigh(0.5 * (accel_cov + accel_cov.T))
+        keep = lam > 0.0
+        cols = np.zeros((self.layout.n, int(keep.sum())))
+        cols[:3] = 0.5 * dt * dt * vec[:, keep]
+        cols[3:6] = dt * vec[:, keep]
+        return np.concatenate((G, cols), axis=1), np.concatenate((q, lam[keep]))
 
     def _innovation(self, h: np.ndarray, r: float) -> tuple[float, Any]:
         f = self.U.T @ h
@@ -68,6 +84,16 @@ class GeonsFilter(OnboardEstimator):
     def _measurement_update(self, h: np.ndarray, r: float, residual: float, reuse: Any) -> None:
         gain, _ = bierman_update(self.U, self.d, h, r, reuse)
         self.x += gain * residual
+
+    def _hph(self, H: np.ndarray) -> np.ndarray:
+        F = self.U.T @ H.T  # (n, m): H·P·Hᵀ = Fᵀ·D·F
+        return F.T @ (self.d[:, None] * F)
+
+    def _ud(self) -> tuple[np.ndarray, np.ndarray]:
+        return self.U, self.d
+
+    def _scale_covariance(self, s: np.ndarray) -> None:
+        scale_ud(self.U, self.d, s)
 
     @property
     def covariance(self) -> np.ndarray:

@@ -25,3 +25,7 @@ class GeonsOutput:
     n_used: int = 0
     n_edited: int = 0  # residual-ratio edits
     n_rejected: int = 0  # low ray path or invalid input
+    # At a measurement epoch: the a-priori state and covariance the set was processed against (after any
+    # re-acquisition inflation), SI output units; for consistency checks of single updates. Not published.
+    prior_state: np.ndarray | None = None
+    prior_covariance: np.ndarray | None = None

@@ -7,6 +7,7 @@ uses too.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
@@ -16,6 +17,8 @@ import numpy as np
 
 from nodes.astro.clock import clock_noise_factor, q_from_allan
 from nodes.config import require, with_case
+
+UMBRA_EVENT_MODES = ("per_orbit", "shadow", "none")
 
 TABLE5_CASES = {  # seed 000, Table 5: case -> (h0, h-2, q3, b1, b3)
     "baseline": (2.4e-22, 8e-28, 1e-38, 5e-9, 2e-15),
@@ -50,6 +53,13 @@ class UsoClockParams:
     b2_s: float = 10 * 86400.0  # s, aging time constant (eq. 1)
     aging_turn_on_s: float = 0.0
     b3: float = 2.0e-15  # s/s^2, umbra-event amplitude (eq. 2)
+    # Where the eq. 2 events fall (see ``per_orbit_events``): "per_orbit" (the seed's worst case, one
+    # event every orbit), "shadow" (only the true Earth umbras of the orbit), "none".
+    umbra_events: str = "per_orbit"
+    # Length of a per-orbit event (s); None = one orbital period (eq. 3: "P ... equal to the duration of
+    # the event, modeled as one orbital period"). A number gives an event of that length centred on each
+    # apogee (e.g. 13320 s for Table 4's "3.7 h umbra").
+    umbra_event_duration_s: float | None = None
 
     def __post_init__(self) -> None:
         # a receiver clock more than 1 s off GPS time is not tracking at all, and c * bias must keep the
@@ -61,6 +71,13 @@ class UsoClockParams:
             value = getattr(self, name)
             require(value >= 0.0, f"uso_clock.{name}", value, ">= 0")
         require(self.b2_s > -self.aging_turn_on_s, "uso_clock.b2_s", self.b2_s, "> -aging_turn_on_s")
+        modes = UMBRA_EVENT_MODES
+        require(self.umbra_events in modes, "uso_clock.umbra_events", self.umbra_events, f"one of {modes}")
+        d = self.umbra_event_duration_s
+        ok = d is None or (
+            isinstance(d, int | float) and not isinstance(d, bool) and math.isfinite(d) and d > 0
+        )
+        require(ok, "uso_clock.umbra_event_duration_s", d, "null (one orbital period) or a number of s > 0")
 
     @classmethod
     def from_mapping(cls, mapping: Mapping[str, Any] | None) -> UsoClockParams:
@@ -85,6 +102,35 @@ def event_acceleration(t: np.ndarray, b3: float, intervals: Sequence[tuple[float
         inside = (t > start) & (t <= end)
         out[inside] += b3 * np.cos(2.0 * math.pi * (t[inside] - start) / (end - start))
     return out
+
+
+def per_orbit_events(
+    perigees: Sequence[float], period_s: float, t_end: float, duration_s: float | None = None
+) -> list[tuple[float, float]]:
+    """Eq. 2 event intervals once per orbit over [0, t_end] (model s), the seed's worst case "applied for
+    every orbit ... as if for every orbit the spacecraft enters the umbra".
+
+    ``perigees``: the perigee times of the true orbit (ascending, at least one; before the first and after
+    the last they are continued every ``period_s``). With ``duration_s`` None each event runs from one
+    perigee to the next (one orbital period, eq. 3, centred on the apogee where a long umbra of this orbit
+    falls); back to back they make one continuous cosine, +b3 at perigee and -b3 at apogee. Otherwise each
+    event lasts ``duration_s`` centred midway between consecutive perigees (the apogee).
+    """
+    require(
+        len(perigees) > 0 and period_s > 0,
+        "per_orbit_events",
+        (len(perigees), period_s),
+        "perigees, period > 0",
+    )
+    p = [float(t) for t in perigees]
+    while p[0] > 0.0:
+        p.insert(0, p[0] - period_s)
+    while p[-1] < t_end:
+        p.append(p[-1] + period_s)
+    if duration_s is None:
+        return list(itertools.pairwise(p))
+    mids = [(a + b) / 2 for a, b in itertools.pairwise(p)]
+    return [(m - duration_s / 2, m + duration_s / 2) for m in mids]
 
 
 def umbra_intervals(t: np.ndarray, shadow: np.ndarray, threshold: float = 0.0) -> list[tuple[float, float]]:
