@@ -1,18 +1,31 @@
 """Geocentric Sun and Moon positions (EME2000, m) and the third-body acceleration.
 
-Two sources, as in seed 000, Table 1:
+Three sources (``SOURCES``); seed 000, Table 1 gives the truth "JPL DE 405" and GEONS "Sun, Moon using
+analytical fit to DE 406 ephemeris":
 
-- truth: the JPL DE421 ephemeris (``jplephem`` reading the ``de421`` package; the seed's truth used
-  DE405, which differs from DE421 by metres for the Moon and well under a kilometre for the Sun at these
-  dates: both far below what the spacecraft orbit can feel, see ``tests/astro/test_oracle.py``).
-  DE421 is evaluated at TDB. Its axes are the ICRF's; EME2000 differs from them by the IAU 2000 frame
-  bias (about 23 mas, i.e. 42 m at the Moon's distance and 17 km at the Sun's), which is applied.
-- onboard: the low-precision analytical series of Montenbruck & Gill, *Satellite Orbits* (2000),
+- ``de421`` (truth): the JPL DE421 ephemeris (``jplephem`` reading the ``de421`` package; DE405, DE406
+  and DE421 differ by metres for the Moon and well under a kilometre for the Sun at these dates: both far
+  below what the spacecraft orbit can feel, see ``tests/astro/test_oracle.py``). DE421 is evaluated at
+  TDB. Its axes are the ICRF's; EME2000 differs from them by the IAU 2000 frame bias (about 23 mas,
+  i.e. 42 m at the Moon's distance and 17 km at the Sun's), which is applied.
+- ``de421_fit`` (onboard default): the seed's GEONS column, an analytical fit to the JPL ephemeris as
+  the ground computes and uploads it: per ``FIT_SEGMENT_DAYS``-day segment of TDB (aligned to 0h TDB,
+  whatever the scenario), a least-squares Chebyshev series per EME2000 axis fitted to DE421's geocentric
+  Sun and Moon (frame bias applied, as for the truth). Segments of 4 days, JPL's own Moon granule, and
+  degrees (``FIT_DEGREE``) 8 for the Moon and 5 for the Sun: 3 x (9 + 6) = 45 coefficients per 4 days,
+  the smallest upload that keeps the error at the metre level (measured against DE421 in
+  ``tests/astro/test_forces.py``: Moon <= 0.64 m, Sun <= 11 m over May-June 2017; one degree less is
+  7 m and 140 m). At 25 Re a 1-m Moon error is a third-body acceleration error of ~2e-13 m/s^2, five
+  orders below the low-precision series'. The segments are not joined: the series jumps by up to twice
+  its error at a segment boundary, as an uploaded one does (the table below bridges the jump).
+- ``analytic``: the low-precision analytical series of Montenbruck & Gill, *Satellite Orbits* (2000),
   Sec. 3.3.2 (Sun: eqs. 3.43-3.45, Moon: eqs. 3.47-3.49), referred to the mean equinox and ecliptic of
-  J2000 and rotated to EME2000 by the J2000 obliquity. Their stated accuracy is about 0.1-1 % of the
-  distance and 1' (Sun) / a few arcminutes (Moon), the "analytical fit" of the seed's onboard column.
+  J2000 and rotated to EME2000 by the J2000 obliquity: about 0.1-1 % of the distance and 1' (Sun) / a
+  few arcminutes (Moon); here up to ~220 km for the Moon, a third-body acceleration error of
+  1e-8..1.3e-7 m/s^2 at 15-25 Re. Kept as the what-if "an onboard ephemeris of low precision"
+  (``onboard.force_model.ephemeris: analytic``).
 
-``SunMoonTable`` tabulates either source once over an arc and interpolates it (piecewise cubic Hermite
+``SunMoonTable`` tabulates any source once over an arc and interpolates it (piecewise cubic Hermite
 on a 30-min grid: 1 mm for the Moon, far less for the Sun), so the force model pays a few microseconds per
 evaluation instead of a Chebyshev or series evaluation.
 """
@@ -24,6 +37,7 @@ import math
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numpy.polynomial import chebyshev
 
 from nodes.astro.frames import frame_bias
 
@@ -35,7 +49,10 @@ _ARCSEC = math.pi / (180.0 * 3600.0)
 _OBLIQUITY_J2000 = math.radians(23.43929111)  # Montenbruck & Gill (2000), eq. 3.42
 _KM = 1000.0
 _DAY = 86400.0
-SOURCES = ("de421", "analytic")
+SOURCES = ("de421", "de421_fit", "analytic")
+FIT_SEGMENT_DAYS = 4.0  # TDB days per uploaded segment
+FIT_DEGREE = {"sun": 5, "moon": 8}  # Chebyshev degree per EME2000 axis
+_FIT_ORIGIN_JD = 2451544.5  # segments start at 0h TDB on 2000-01-01 + k * FIT_SEGMENT_DAYS
 _ONES3 = np.ones(3)
 _EYE3 = np.eye(3)
 
@@ -71,6 +88,37 @@ def de421_sun_moon(jd1: np.ndarray, jd2: np.ndarray) -> tuple[np.ndarray, ...]:
         (bias @ p_moon).T * km,
         (bias @ v_moon).T * kmd,
     )
+
+
+@functools.cache
+def _fit_segment(k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Chebyshev coefficients (degree + 1, 3) of the Sun and the Moon over fit segment k: the ground's
+    least-squares fit to DE421 at twice as many Chebyshev points (first kind) as coefficients."""
+    out = []
+    for i, body in ((0, "sun"), (2, "moon")):
+        n = 2 * (FIT_DEGREE[body] + 1)
+        x = np.cos(math.pi * (np.arange(n) + 0.5) / n)  # in [-1, 1]
+        start = _FIT_ORIGIN_JD + k * FIT_SEGMENT_DAYS
+        p = de421_sun_moon(np.full(n, start), (x + 1.0) * (0.5 * FIT_SEGMENT_DAYS))[i]
+        out.append(chebyshev.chebfit(x, p, FIT_DEGREE[body]))
+    return out[0], out[1]
+
+
+def de421_fit_sun_moon(jd1: np.ndarray, jd2: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The uploaded Chebyshev fit (``de421_fit``) at TDB ``jd1 + jd2``: like ``de421_sun_moon``,
+    ``(sun_pos, sun_vel, moon_pos, moon_vel)``, each (N, 3), EME2000, m and m/s."""
+    jd1 = np.atleast_1d(np.asarray(jd1, dtype=float))
+    days = (jd1 - _FIT_ORIGIN_JD) + np.broadcast_to(np.asarray(jd2, dtype=float), jd1.shape)
+    seg = np.floor(days / FIT_SEGMENT_DAYS).astype(int)
+    x = 2.0 * (days - seg * FIT_SEGMENT_DAYS) / FIT_SEGMENT_DAYS - 1.0
+    dxdt = 2.0 / (FIT_SEGMENT_DAYS * _DAY)  # d x / d t, 1/s
+    out = np.empty((4, len(days), 3))
+    for k in np.unique(seg).tolist():
+        at = seg == k
+        for j, c in enumerate(_fit_segment(k)):
+            out[2 * j, at] = chebyshev.chebval(x[at], c).T
+            out[2 * j + 1, at] = chebyshev.chebval(x[at], chebyshev.chebder(c)).T * dxdt
+    return tuple(out)
 
 
 def _ecliptic_to_eme2000(lon: np.ndarray, lat: np.ndarray, dist: np.ndarray) -> np.ndarray:
@@ -127,9 +175,9 @@ def sun_moon_positions(epoch: Epoch, t: np.ndarray, source: str) -> tuple[np.nda
 
 def _sun_moon_states(epoch: Epoch, t: np.ndarray, source: str) -> tuple[np.ndarray, ...]:
     """(sun_pos, sun_vel, moon_pos, moon_vel) at model times t, each (N, 3) EME2000 SI."""
-    if source == "de421":
+    if source in ("de421", "de421_fit"):
         jd = np.array([(epoch + float(ti)).jd_tdb() for ti in t])
-        return de421_sun_moon(jd[:, 0], jd[:, 1])
+        return (de421_sun_moon if source == "de421" else de421_fit_sun_moon)(jd[:, 0], jd[:, 1])
     if source == "analytic":
         jd = np.array([(epoch + float(ti)).jd_tt() for ti in t])
         # Velocities of the series by a centred difference (only the interpolant uses them).

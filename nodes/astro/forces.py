@@ -86,8 +86,9 @@ def truth_default() -> ForceModelConfig:
 
 
 def onboard_default() -> ForceModelConfig:
-    """Seed 000 Table 1, GEONS: JGM-2 8x8, analytical Sun + Moon, Harris-Priester drag, SRP + shadow."""
-    return ForceModelConfig(8, 8, ("sun", "moon"), "analytic", "harris_priester", True, True)
+    """Seed 000 Table 1, GEONS: JGM-2 8x8, Sun + Moon from an analytical (Chebyshev) fit to the JPL
+    ephemeris (``de421_fit``), Harris-Priester drag, SRP + shadow."""
+    return ForceModelConfig(8, 8, ("sun", "moon"), "de421_fit", "harris_priester", True, True)
 
 
 class _Chunks:

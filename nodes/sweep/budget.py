@@ -116,7 +116,7 @@ SOURCES: tuple[Source, ...] = (
     Source("drag", "onboard drag (Harris-Priester vs truth)", _onboard_as_truth("drag")),
     Source(
         "sun_moon",
-        "onboard Sun/Moon (analytic vs JPL)",
+        "onboard Sun/Moon ephemeris (vs JPL DE421)",
         _onboard_as_truth("third_bodies", "ephemeris"),
     ),
     Source("srp_area", "onboard SRP area and model", _srp_area_off),

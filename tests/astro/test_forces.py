@@ -78,6 +78,36 @@ def test_analytic_series_close_to_de421():
     assert np.abs(np.linalg.norm(moon, axis=1) - np.linalg.norm(moon_a, axis=1)).max() < 500e3
 
 
+def test_de421_fit_error_against_de421():
+    # The uploaded Chebyshev fit, judged where it was not fitted (every 7 min over 8 segments of 4 days):
+    # a real, metre-level error, not the ephemeris itself; and its table (what the filter reads) keeps it.
+    t = np.arange(0.0, 32 * 86400.0, 420.0)
+    sun, moon = ephemeris.sun_moon_positions(EPOCH, t, "de421")
+    sun_f, moon_f = ephemeris.sun_moon_positions(EPOCH, t, "de421_fit")
+    moon_err = np.linalg.norm(moon_f - moon, axis=1)
+    sun_err = np.linalg.norm(sun_f - sun, axis=1)
+    assert 0.1 < moon_err.max() < 1.0  # m (measured 0.64 m; the docstring's figure)
+    assert 2.0 < sun_err.max() < 15.0  # m (measured 10.9 m)
+    table = ephemeris.SunMoonTable(EPOCH, 0.0, 32 * 86400.0, "de421_fit").many(t)
+    assert np.linalg.norm(table[:, 3:] - moon, axis=1).max() < 1.0
+    assert np.linalg.norm(table[:, :3] - sun, axis=1).max() < 15.0
+    # A segment boundary (0h TDB on a day divisible by 4 since 2000-01-01) shows the fit's jump.
+    days = ephemeris.FIT_SEGMENT_DAYS
+    edge_jd = ephemeris._FIT_ORIGIN_JD + days * np.ceil((2457888.5 - ephemeris._FIT_ORIGIN_JD) / days)
+    eps = 1e-9
+    jd1 = np.array([edge_jd, edge_jd])
+    before, after = ephemeris.de421_fit_sun_moon(jd1, np.array([-eps, eps]))[2]
+    assert 1e-4 < np.linalg.norm(after - before) < 2.0
+
+
+def test_de421_fit_velocity_is_its_position_derivative():
+    jd1, jd2 = np.full(3, 2457890.0), np.array([-1e-6, 0.0, 1e-6])  # 0.0864 s apart
+    sp, sv, mp, mv = ephemeris.de421_fit_sun_moon(jd1, jd2)
+    dt = 2e-6 * 86400.0
+    np.testing.assert_allclose(sv[1], (sp[2] - sp[0]) / dt, rtol=1e-6)
+    np.testing.assert_allclose(mv[1], (mp[2] - mp[0]) / dt, rtol=1e-6)
+
+
 @pytest.mark.parametrize("source", ["de421", "analytic"])
 def test_sun_moon_table_interpolation_error(source):
     table = ephemeris.SunMoonTable(EPOCH, 0.0, 3 * 86400.0, source)

@@ -51,7 +51,10 @@ RTOL = 1e-12
 
 
 def _dynamics() -> OnboardDynamics:
-    return OnboardDynamics(onboard_default(), SpacecraftProperties(srp_area_m2=2.02), EPOCH)
+    # the onboard model the references were produced with: its Sun and Moon then came from the
+    # low-precision series (today's default is the DE421 fit, nodes/astro/ephemeris.py)
+    config = onboard_default().with_(ephemeris="analytic")
+    return OnboardDynamics(config, SpacecraftProperties(srp_area_m2=2.02), EPOCH)
 
 
 def _assert_close(got: np.ndarray, ref: list) -> None:

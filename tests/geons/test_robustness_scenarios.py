@@ -5,7 +5,10 @@
   coast and the return of GPS with one SV per set;
 - a Phase 2a burn: both apogee-raising burns with Table 7's "all increased" errors, and the coast between.
 
-Each asserts that no update takes the position error from inside its a-priori 3 sigma to outside it, that
+Each asserts that no update moves the position error outside its a-priori 3-sigma ellipsoid (judged
+in the prior covariance's own metric, not by RSS: a mean of the three sigmas hides an error along the
+thin axis of an elongated ellipsoid, and the RSS check flagged nothing even with the settings that
+diverged), that
 the position NEES stays below its chi-square(3) 95 % point at least 95 % of the time (the error inside
 its 95 % ellipsoid), that no run of rejected sets exceeds the re-acquisition rule's bound, and that the
 case really is what it claims (the coast, the single-SV sets, the burns).
@@ -17,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from scipy.stats import chi2
 
 from msgs_py import contract
 from nodes.analysis.align import truth_at
@@ -54,17 +58,23 @@ def _measurement_outputs(scenario, run, seed: int = 1) -> list:
     return outs
 
 
-def _updates_leaving_prior_3_sigma(scenario, run, series) -> list[tuple[float, float, float, float]]:
-    """(t, prior error, posterior error, prior 3-sigma) of every update that took the RSS position error
-    from inside its a-priori 3 sigma (RSS) to outside it."""
+CHI2_3_AT_3_SIGMA = float(chi2.ppf(0.9973, 3))  # 14.16: the 3-sigma (99.73 %) ellipsoid of a 3-vector
+
+
+def _updates_leaving_prior_3_sigma(scenario, run, series) -> list[tuple[float, float, float]]:
+    """(t h, prior, posterior) squared Mahalanobis distances, in the a-priori position covariance's metric,
+    of every update whose posterior position error lies outside the prior's own 3-sigma ellipsoid and
+    farther out than the prior error was: an update that made the error worse than its a-priori 3 sigma
+    allows. (A consistent filter's posterior error has E[e'P^-1 e] = tr(P^-1 P+) <= 3 in that metric.)"""
     meas = [o for o in _measurement_outputs(scenario, run) if o.t >= scenario.settle_s]
     r = truth_at(series.truth_t, series.truth_r, series.truth_v, np.array([o.t for o in meas]))[0]
     bad = []
     for o, x in zip(meas, r, strict=True):
-        bound = 3.0 * np.sqrt(np.trace(o.prior_covariance[:3, :3]))
-        prior, post = np.linalg.norm(o.prior_state[:3] - x), np.linalg.norm(o.state[:3] - x)
-        if prior <= bound < post:
-            bad.append((o.t / 3600.0, prior, post, bound))
+        P = o.prior_covariance[:3, :3]
+        prior, post = o.prior_state[:3] - x, o.state[:3] - x
+        d_prior, d_post = prior @ np.linalg.solve(P, prior), post @ np.linalg.solve(P, post)
+        if d_post > max(d_prior, CHI2_3_AT_3_SIGMA):
+            bad.append((o.t / 3600.0, float(d_prior), float(d_post)))
     return bad
 
 
@@ -120,3 +130,18 @@ def test_phase2a_apogee_raising_burns_with_table6_errors(phase2a) -> None:
         near = (e.t >= b.start_s) & (e.t <= b.end_s + 3600.0)
         assert np.all(e.pos_rss[near] <= 3.0 * e.pos_rss_sigma[near])
         assert np.min(e.radius_re[near]) < 1.25  # around perigee
+
+
+def test_prior_3_sigma_check_flags_the_settings_that_diverged() -> None:
+    # The check above can fail: the Phase 2a burn case with the filter #12 found divergent (burn process
+    # noise from the averages' own reported sigma, no measurement underweighting; nodes/roles/geons/
+    # config.py) has updates that push the error beyond its prior 3-sigma ellipsoid after the coast.
+    overrides = {
+        "duration_s": 403200.0,
+        "accelerometer": {"case": "all_increased"},
+        "geons": {"burn_noise": "reported", "underweight_beta": 0.0},
+    }
+    scenario, run, series, _ = _run("phase2a_apogee_raising", overrides)
+    bad = _updates_leaving_prior_3_sigma(scenario, run, series)
+    assert len(bad) >= 10, bad
+    assert max(post for _, _, post in bad) > 100 * CHI2_3_AT_3_SIGMA  # far outside, not at the edge

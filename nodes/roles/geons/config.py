@@ -44,8 +44,9 @@ class GeonsConfig:
     clock_q3_s2_per_s5: float = 1.0e-34
     # White-noise acceleration per axis, power spectral density (m^2/s^3): Q = q·[[dt³/3, dt²/2],
     # [dt²/2, dt]] per axis. A tuning value (not in the seed): 1e-11 keeps the position NEES consistent
-    # through a 3.3-day Phase 2b run of the onboard models against this project's truth models (analytic
-    # vs DE421 Moon dominates the mismatch near apogee); 1e-14 left it overconfident (NEES ~ 300).
+    # through a 3.3-day Phase 2b run of the onboard models against this project's truth models (then with
+    # the low-precision analytic Moon, whose error dominated the mismatch near apogee; the default is now
+    # the uploaded DE421 fit); 1e-14 left it overconfident (NEES ~ 300).
     accel_noise_psd_m2_per_s3: float = 1.0e-11
     # Process noise of the GN&C 10-s averages during a burn (``burn_noise``):
     # "knowledge": from the accelerometer's knowledge errors below, correlated over the burn as they
