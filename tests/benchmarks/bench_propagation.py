@@ -2,7 +2,7 @@
 
 1. Reference case: the Orekit oracle's L3 setup (3 days of the 1.2 x 25 Re orbit, JGM-2 21x21 + Sun +
    Moon (DE421) + SRP with conical shadow), truth DOP853 at its default tolerances. Target <= 0.6 s.
-2. Onboard: 8x8 + analytic Sun/Moon + Harris-Priester + SRP, RK4 30 s with the 6x6 STM, 6 days.
+2. Onboard: 8x8 + Sun/Moon (the DE421 fit) + Harris-Priester + SRP, RK4 30 s with the 6x6 STM, 6 days.
    Target <= 1.5 s.
 3. For information: the four-spacecraft formation propagated together over the same 3 days.
 
@@ -109,7 +109,7 @@ def main() -> None:
     onboard.propagate(0.0, X0, 600.0)  # warm-up
     wall = best_of(lambda: onboard.propagate(0.0, X0, SIX_DAYS), repeats=1)
     steps = int(SIX_DAYS / 30.0)
-    print("2. onboard RK4 30 s + 6x6 STM, 8x8 + analytic Sun/Moon + Harris-Priester + SRP/shadow, 6 days")
+    print("2. onboard RK4 30 s + 6x6 STM, 8x8 + Sun/Moon (DE421 fit) + Harris-Priester + SRP/shadow, 6 days")
     print(
         f"   wall {wall:.3f} s (target <= 1.5 s): {steps} steps, {1e6 * wall / steps:.0f} us per step, "
         f"{1e6 * wall / (4 * steps):.0f} us per force + Jacobian evaluation"
