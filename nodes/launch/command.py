@@ -31,7 +31,8 @@ def add_run_options(parser: argparse.ArgumentParser) -> None:
         default=STALL_S,
         metavar="S",
         help=f"stop the run, naming the node, when a node has had inputs to process for S wall seconds "
-        f"without progress (default {STALL_S:.0f}; 0: never). A stopped node (SIGSTOP, debugger) is waited for",
+        f"without progress (default {STALL_S:.0f}; 0: never); start-up may take at least {STALL_S:.0f} s. "
+        "A stopped node (SIGSTOP, debugger) is waited for",
     )
     parser.add_argument("--quiet", action="store_true", help="no progress lines")
 

@@ -241,7 +241,7 @@ class Supervisor:
         local = {p.name for p in self.specs}  # another host's nodes may join when they like
         running_late = [n for n in late if n in local and not _stopped(self._pid(n) or 0)]
         if running_late:
-            out.append(f"{', '.join(running_late)}: not ready after {self.stall_s:.0f} s of start-up")
+            out.append(f"{', '.join(running_late)}: not ready after {self.watchdog.startup_s:.0f} s of start-up")
         for s in self.watchdog.stalls(now):
             pid = self._pid(s.node)
             who = (

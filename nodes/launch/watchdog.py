@@ -9,7 +9,8 @@ inputs are not there is waiting, not stalled: the watchdog names the first node 
 what it needs and does nothing with it. Done nodes are never stalled, nor is a node whose end is open
 (the recorder of a run with an external node, which records for as long as that node publishes) once
 its producers are all done. At start-up, the nodes that have not announced themselves are named when
-none has for ``stall_s``. The launcher restarts a node's stall clock when its process resumes after
+none has for ``startup_s``: at least ``STALL_S`` whatever ``stall_s`` is, because start-up time is
+imports and DDS discovery, which a loaded machine stretches, not the nodes' progress. The launcher restarts a node's stall clock when its process resumes after
 being stopped.
 """
 
@@ -47,9 +48,14 @@ class Stall:
 @dataclass
 class Watchdog:
     stall_s: float
+    startup_s: float = -1.0  # wall seconds allowed between start-up announcements; < 0: max(stall_s, STALL_S)
     nodes: dict[str, _Node] = field(default_factory=dict)
     last_start_event: float = 0.0  # wall time a node was last started or announced itself
     running: bool = False  # some node has a watermark in model time: every node had announced itself
+
+    def __post_init__(self) -> None:
+        if self.startup_s < 0:
+            self.startup_s = max(self.stall_s, STALL_S)
 
     def watch(
         self,
@@ -93,8 +99,8 @@ class Watchdog:
         return min(marks, default=math.inf)
 
     def start_stalled(self, now: float) -> list[str]:
-        """The nodes still to announce themselves when none has for ``stall_s``."""
-        if self.started() or now - self.last_start_event <= self.stall_s:
+        """The nodes still to announce themselves when none has for ``startup_s``."""
+        if self.started() or now - self.last_start_event <= self.startup_s:
             return []
         return self.waiting_to_start()
 

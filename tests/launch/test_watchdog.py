@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 
-from nodes.launch.watchdog import Watchdog
+from nodes.launch.watchdog import STALL_S, Watchdog
 
 CLOCK, TRUTH, NAV, GEONS, REC = (
     "/navloop/sim_clock",
@@ -19,6 +19,7 @@ CLOCK, TRUTH, NAV, GEONS, REC = (
     "/navloop/recorder",
 )
 STALL = 100.0
+START = max(STALL, STALL_S)  # start-up is judged over at least the default threshold
 
 
 def _graph(open_end: bool = False, pace_s: float = 0.0) -> Watchdog:
@@ -93,12 +94,25 @@ def test_start_up_names_who_has_not_announced_itself() -> None:
     for name, at in ((CLOCK, 5.0), (TRUTH, 6.0), (NAV, 40.0)):
         w.on_progress(name, ready, False, at)
     assert not w.started() and w.stalls(200.0) == []  # no verdict on running nodes before the start
-    assert w.start_stalled(40.0 + STALL - 1) == []
-    assert w.start_stalled(40.0 + STALL + 1) == [GEONS, REC]
+    assert w.start_stalled(40.0 + START - 1) == []
+    assert w.start_stalled(40.0 + START + 1) == [GEONS, REC]
     w.on_progress(GEONS, ready, False, 150.0)
     w.on_progress(REC, ready, False, 151.0)
     assert w.started() and w.start_stalled(1e6) == []
     assert not math.isinf(w.nodes[GEONS].watermark)
+
+
+def test_a_short_stall_timeout_does_not_shorten_start_up() -> None:
+    """``--stall-timeout 10`` judges a running node over 10 s, but start-up (imports, DDS discovery: what a
+    loaded machine stretches) still gets the default threshold; a longer timeout lengthens both."""
+    short = Watchdog(10.0)
+    short.watch(CLOCK, [], 0.0)
+    short.watch(TRUTH, [CLOCK], 0.0)
+    short.on_progress(CLOCK, -1.0e9, False, 1.0)
+    assert short.start_stalled(1.0 + 11.0) == []
+    assert short.start_stalled(1.0 + STALL_S + 1) == [TRUTH]
+    assert Watchdog(2 * STALL_S).startup_s == 2 * STALL_S
+    assert math.isinf(Watchdog(math.inf).startup_s)
 
 
 def test_a_node_the_launcher_has_not_heard_is_not_judged() -> None:
