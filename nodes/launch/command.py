@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 from nodes.config import SEED_MAX
+from nodes.launch.graph import COMPOSE_SCOPES
 from nodes.launch.watchdog import STALL_S
 from nodes.roles import ESTIMATORS
 
@@ -91,6 +92,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         help="with --only: join the run RUN_ID that another host started (on its ROS domain: --domain)",
     )
     parser.add_argument(
+        "--compose",
+        nargs="?",
+        const="spacecraft",
+        choices=COMPOSE_SCOPES,
+        help="run the nodes composed in processes that share one DDS participant and executor: one per "
+        "spacecraft (and one for the recorder and the clock driver; the default scope), or one for the whole "
+        "run (default: one process per node; each node's own command is unchanged)",
+    )
+    parser.add_argument(
         "--external-quiet-s",
         type=float,
         default=30.0,
@@ -145,7 +155,7 @@ def view_parameters(foxglove: str | None, interval: float | None) -> dict:
 
 def run(args: argparse.Namespace) -> int:
     from nodes.errors import UserError
-    from nodes.launch.graph import build_graph, split
+    from nodes.launch.graph import build_graph, compose, split
     from nodes.scenario import load_scenario
 
     overrides = {"onboard": {"estimator": args.estimator}} if args.estimator else None
@@ -190,6 +200,8 @@ def run(args: argparse.Namespace) -> int:
     )
     if args.only:
         split(graph, args.only, joining=bool(args.join))
+    if args.compose:
+        graph = compose(graph, args.compose)
     names = args.only or scenario.names
     outcome = supervise(graph, out, scenario, args, f"{scenario.name} ({', '.join(names)}), seed {seed}")
     return report_run(out, outcome, str(args.scenario), seed, joined=bool(args.join))
@@ -253,7 +265,8 @@ def supervise(graph, out: Path, scenario, args: argparse.Namespace, what: str):
             f'ROS domain {lock.domain}, network {mode} (to join: eval "$(navloop env --domain {lock.domain})")'
         )
         _say_split(graph, args, mode, lock.domain)
-        address = next((p.params["foxglove"] for p in graph if p.params.get("foxglove")), None)
+        nodes = [n for p in graph for n in p.nodes()]
+        address = next((n.params["foxglove"] for n in nodes if n.params.get("foxglove")), None)
         if address:
             print(f"Foxglove: open ws://{address} (Open connection > Foxglove WebSocket)", flush=True)
         for p in graph:
@@ -284,7 +297,7 @@ def _say_split(graph, args: argparse.Namespace, mode: str, domain: int) -> None:
 
     if not getattr(args, "only", None):  # a run on one host (or a replay --rerun)
         return
-    run_id = graph[0].params["run_id"]
+    run_id = graph[0].nodes()[0].params["run_id"]
     others = sorted({p.namespace.strip("/") for p in graph if p.remote and p.namespace != RUN_NAMESPACE})
     if args.join:
         print(f"joining run {run_id}: the clock driver and the recorder run on the first host", flush=True)

@@ -49,8 +49,15 @@ class Process:
     external: bool = False  # run by the user, not started: its subscriptions are waited for at start
     open_end: bool = False  # its end waits for external nodes (the recorder of a run with one)
     remote: bool = False  # a process of the run that another host starts (``navloop run --only``)
+    members: list[Process] = field(default_factory=list)  # the nodes of a composed process (:func:`compose`)
+
+    def nodes(self) -> list[Process]:
+        """The nodes this process runs: its members if composed, else itself."""
+        return self.members or [self]
 
     def argv(self, python: str) -> list[str]:
+        if self.members:
+            return [python, "-m", self.module, *(a for m in self.members for a in ["-m", *m.argv(python)[2:]])]
         args = [python, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}"]
         for key, value in self.params.items():
             args += ["-p", f"{key}:={_param(value)}"]
@@ -151,6 +158,29 @@ def split(processes: list[Process], only: list[str], joining: bool) -> list[Proc
         mine = spacecraft in only if spacecraft else not joining
         p.remote = not mine
     return processes
+
+
+COMPOSE_SCOPES = ("spacecraft", "run")
+
+
+def compose(processes: list[Process], scope: str) -> list[Process]:
+    """The nodes this host starts, composed into processes (``nodes.sim.compose``): one per spacecraft
+    (and one for the run-wide nodes, the recorder and the clock driver) with ``scope`` "spacecraft",
+    one for them all with "run". External and remote nodes are left as they are. A composed process
+    is named after its namespace ("/mms1", "/navloop"), or "/navloop/run" for the whole run."""
+    groups: dict[str, list[Process]] = {}
+    others = []
+    for p in processes:
+        if p.external or p.remote:
+            others.append(p)
+        else:
+            groups.setdefault(p.namespace if scope == "spacecraft" else f"{RUN_NAMESPACE}/run", []).append(p)
+    composed = []
+    for name, members in groups.items():
+        namespaces = {m.namespace for m in members}
+        namespace = namespaces.pop() if len(namespaces) == 1 else "/"
+        composed.append(Process("nodes.sim.compose", name, namespace, members=members))
+    return [*composed, *others]
 
 
 def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = "") -> list[Process]:

@@ -106,7 +106,9 @@ class Supervisor:
         self.external = [p for p in processes if p.external]
         self.remote = [p for p in processes if p.remote]  # started by another host: followed, not started
         self.readers = {
-            t: sum(t in p.subscribes for p in processes) for p in self.external for t in p.subscribes
+            t: sum(t in n.subscribes for p in processes for n in p.nodes())
+            for p in self.external
+            for t in p.subscribes
         }
         self.codec = codec  # msgs_py.codec.Codec of the scenario epoch: progress records, model time
         self.log_dir = log_dir
@@ -142,12 +144,13 @@ class Supervisor:
         """What the watchdog follows: each process, and the nodes a replay speaks for, with the nodes
         each one waits for. The recorder's end is open while an external node still publishes."""
         for spec in [*self.specs, *self.remote]:
-            lead = float(spec.params.get("window_s", 0.0))
-            rate = float(spec.params.get("rate", 0.0))
-            pace = float(spec.params.get("clock_step_s", 30.0)) / rate if rate > 0 else 0.0
-            for name in [spec.name, *spec.speaks_for]:
-                self.speaker[name] = spec.name
-                self.watchdog.watch(name, spec.watches, now, lead, pace, open_end=spec.open_end)
+            for node in spec.nodes():  # a composed process's each
+                lead = float(node.params.get("window_s", 0.0))
+                rate = float(node.params.get("rate", 0.0))
+                pace = float(node.params.get("clock_step_s", 30.0)) / rate if rate > 0 else 0.0
+                for name in [node.name, *node.speaks_for]:
+                    self.speaker[name] = spec.name
+                    self.watchdog.watch(name, node.watches, now, lead, pace, open_end=node.open_end)
 
     def _listen(self):
         """An rclpy node of the launcher's own that follows every node's progress."""
@@ -168,7 +171,7 @@ class Supervisor:
             self.watchdog.on_progress(rec.node, rec.t, rec.done, time.monotonic())
 
         for spec in [*self.specs, *self.remote]:
-            for name in [spec.name, *spec.speaks_for]:
+            for name in [n for node in spec.nodes() for n in [node.name, *node.speaks_for]]:
                 topic = progress_topic(name)
                 node.create_subscription(msg_type, topic, on_progress, reliable_keep_all(), raw=True)
         return rclpy, node
@@ -238,7 +241,7 @@ class Supervisor:
         out = []
         stopped_now = set()
         late = [] if self.external else self.watchdog.start_stalled(now)  # an external node may take its time
-        local = {p.name for p in self.specs}  # another host's nodes may join when they like
+        local = {n.name for p in self.specs for n in p.nodes()}  # another host's nodes may join when they like
         running_late = [n for n in late if n in local and not _stopped(self._pid(n) or 0)]
         if running_late:
             out.append(f"{', '.join(running_late)}: not ready after {self.stall_s:.0f} s of start-up")

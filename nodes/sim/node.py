@@ -59,8 +59,8 @@ class SimNode:
 
     role = "node"
 
-    def __init__(self, args: Sequence[str] | None = None) -> None:
-        self.cpu = CpuSplit()
+    def __init__(self, args: Sequence[str] | None = None, cpu: CpuSplit | None = None) -> None:
+        self.cpu = cpu or CpuSplit()  # composed nodes share their process's
         self.stop_requested = False
         self.inputs: tuple[Topic, ...] = inputs_of(self.role)
         self.outputs: tuple[Topic, ...] = outputs_of(self.role)
@@ -270,31 +270,47 @@ class SimNode:
         self.stop_requested = True
 
     def spin(self) -> None:
-        executor = self.executor = make_executor()
-        executor.add_node(self.node)
-        announced = 0.0
-        waiting_since = time.monotonic()
-        while not self.stop_requested and (missing := self._unmatched()):
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() - waiting_since > 5.0:
-                self.log.info(f"waiting for {'; '.join(missing)}")
-                waiting_since = time.monotonic()
-        self.cpu.started()
-        while not self.done and not self.stop_requested:
-            if self.watermark == READY_T and time.monotonic() - announced > 0.2:
-                self._send_progress()  # the start-up announcement, until inputs flow
-                announced = time.monotonic()
-            executor.spin_once(timeout_sec=PROGRESS_INTERVAL_S)
-            self._pump()
-            self._flush_progress()
-        if self.stop_requested:
-            return
-        from rclpy.duration import Duration
+        spin_nodes([self])
 
-        # let the recorder have everything before we exit; note what some subscriber still lacks
-        self.unacked = [
+
+def spin_nodes(nodes: Sequence[SimNode]) -> None:
+    """Run ``nodes`` (one, or several composed in one process) on one executor until every one is
+    done or one is asked to stop: the start-up handshake, then inputs, pumps and progress in turn."""
+    executor = make_executor()
+    for node in nodes:
+        node.executor = executor
+        executor.add_node(node.node)
+    announced = 0.0
+    waiting_since = time.monotonic()
+    stopping = lambda: any(n.stop_requested for n in nodes)  # noqa: E731
+    while not stopping() and (missing := [m for n in nodes for m in n._unmatched()]):
+        executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() - waiting_since > 5.0:
+            nodes[0].log.info(f"waiting for {'; '.join(missing)}")
+            waiting_since = time.monotonic()
+    for node in nodes:
+        node.cpu.started()
+    running = list(nodes)
+    while running and not stopping():
+        if time.monotonic() - announced > 0.2:
+            for node in running:
+                if node.watermark == READY_T:
+                    node._send_progress()  # the start-up announcement, until inputs flow
+            announced = time.monotonic()
+        executor.spin_once(timeout_sec=PROGRESS_INTERVAL_S)
+        for node in running:
+            node._pump()
+            node._flush_progress()
+        running = [n for n in running if not n.done]
+    if stopping():
+        return
+    from rclpy.duration import Duration
+
+    # let the recorder have everything before we exit; note what some subscriber still lacks
+    for node in nodes:
+        node.unacked = [
             pub.topic_name
-            for pub in [*self.publishers.values(), self.progress_pub]
+            for pub in [*node.publishers.values(), node.progress_pub]
             if not pub.wait_for_all_acked(Duration(seconds=10))
         ]
 
@@ -361,29 +377,46 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 
 def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m nodes.<role>``: exit 0 when done or interrupted, 1 on an error.
+    """Entry point of ``python -m nodes.<role>``: exit 0 when done or interrupted, 1 on an error."""
+    argv = list(sys.argv if argv is None else argv)
+    return run_nodes([(cls, argv)], argv)
 
-    SIGINT/SIGTERM interrupt the start-up at once (nothing is recorded yet) and, once the node runs,
-    stop it between two callbacks (:meth:`SimNode.request_stop`); rclpy installs no handler of its own.
+
+def run_nodes(members: Sequence[tuple[type[SimNode], Sequence[str]]], init_args: Sequence[str] = ()) -> int:
+    """Run nodes (class, ROS arguments) in this process, on one rclpy context (one DDS participant)
+    and one executor: exit 0 when every one is done or on an interrupt, 2 on a user error, 1 on another.
+
+    SIGINT/SIGTERM interrupt the start-up at once (nothing is recorded yet) and, once the nodes run,
+    stop them between two callbacks (:meth:`SimNode.request_stop`); rclpy installs no handler of its own.
+    ``init_args``: the process's global ROS arguments (a single node's own; none for composed nodes).
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    argv = list(sys.argv if argv is None else argv)
     for signum in STOP_SIGNALS:
         signal.signal(signum, _interrupt)
-    init_rclpy(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    init_rclpy(args=list(init_args), signal_handler_options=SignalHandlerOptions.NO)
+    cpu = CpuSplit()  # the process's: composed nodes add up their timers in it
+    nodes: list[SimNode] = []
+    role = members[0][0].role
+
+    def stop(signum: int, frame: Any) -> None:
+        for node in nodes:
+            node.request_stop(signum, frame)
+
     try:
-        node = cls(argv)
+        for cls, argv in members:
+            role = cls.role
+            nodes.append(cls(list(argv), cpu=cpu))
+        role = ", ".join(n.name for n in nodes) if len(nodes) > 1 else role
         for signum in STOP_SIGNALS:
-            signal.signal(signum, node.request_stop)
-        node.spin()
+            signal.signal(signum, stop)
+        nodes[0].spin() if len(nodes) == 1 else spin_nodes(nodes)
         return 0
     except KeyboardInterrupt:
         return 0
     except UserError as exc:
-        _say(f"{cls.role}: {exc}")
+        _say(f"{role}: {exc}")
         return 2
     except SystemExit as exc:
         _say(str(exc))
@@ -392,14 +425,16 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
         _say(traceback.format_exc().rstrip())
         return 1
     finally:
-        if node is not None:
+        for node in nodes:
             node.close()
-            executor = getattr(node, "executor", None)
-            if executor is not None:  # release the node first: destroying it under an executor can hang
+        executor = getattr(nodes[0], "executor", None) if nodes else None
+        if executor is not None:  # release the nodes first: destroying one under an executor can hang
+            for node in nodes:
                 executor.remove_node(node.node)
-                executor.shutdown()
+            executor.shutdown()
+        for node in nodes:
             node.node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
-        if node is not None:
-            node.cpu.write()  # the process's CPU through the DDS shutdown
+        if nodes:
+            cpu.write()  # the process's CPU through the DDS shutdown

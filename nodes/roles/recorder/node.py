@@ -1,4 +1,6 @@
-"""Recorder ROS node: every topic of the run into a rosbag2 MCAP bag, serialized bytes as received.
+"""Recorder ROS node: every topic of the run into a rosbag2 MCAP bag, serialized bytes as received
+from another process (zero-padded to 4 bytes, as the middleware delivers them between processes: a
+message from a node composed in the recorder's process comes unpadded).
 
 Messages are written with their header stamp (simulated GPS time) as log time, so a bag's content
 does not depend on wall-clock timing. The node trusts each producer's progress only once it holds as
@@ -163,6 +165,8 @@ class RecorderNode(SimNode):
                 return
             t0 = thread_time()
             stamp = cdr_stamp_ns(data)
+            if len(data) % 4:  # delivered inside the process (composed): as another process receives it
+                data = bytes(data) + bytes(-len(data) % 4)
             try:
                 self.bag.write(topic, stamp, data)
             except OSError as exc:  # raised from the spin loop (_pump), not from inside the executor
