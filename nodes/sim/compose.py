@@ -4,9 +4,10 @@
                                 -m nodes.roles.navigator --ros-args ...
 
 Each ``-m MODULE ARGS...`` is one node, with the arguments ``python -m MODULE ARGS...`` would give it
-alone. The nodes share one rclpy context (one DDS participant: messages between them are delivered
-inside the process) and one executor, and stop together (``nodes.sim.node.run_nodes``): signals, the
-start-up handshake, flow control and the CPU split (one for the process) are those of a single node.
+alone. The nodes share one rclpy context (one DDS participant) and one executor, and stop together
+(``nodes.sim.node.run_nodes``): signals, the start-up handshake, flow control and the CPU split (one for
+the process) are those of a single node. Messages between them go by ``nodes.sim.bus`` (a direct
+call, as rclcpp's intra-process communication), by DDS to and from the other processes.
 """
 
 from __future__ import annotations
@@ -34,8 +35,17 @@ def members(argv: Sequence[str]) -> list[tuple[str, list[str]]]:
     return out
 
 
+def namespace_of(args: Sequence[str]) -> str:
+    """The namespace a node's ROS arguments give it (``-r __ns:=/mms1``), "/" without one."""
+    for arg in args:
+        if arg.startswith("__ns:="):
+            return arg.removeprefix("__ns:=")
+    return "/"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     from nodes.roles import node_class
+    from nodes.sim.bus import LocalBus
     from nodes.sim.node import run_nodes
 
     nodes = members(sys.argv[1:] if argv is None else argv)
@@ -43,7 +53,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         classes = [(node_class(module), [module, *args]) for module, args in nodes]
     except KeyError as exc:
         raise SystemExit(f"nodes.sim.compose: {exc.args[0]}") from None
-    return run_nodes(classes)
+    names = [f"{namespace_of(args).rstrip('/')}/{cls.role}" for cls, args in classes]
+    return run_nodes(classes, bus=LocalBus(names))
 
 
 if __name__ == "__main__":

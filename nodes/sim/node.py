@@ -27,6 +27,7 @@ from msgs_py.contract import DIAGNOSTICS, PROGRESS, Topic, inputs_of, outputs_of
 from msgs_py.records import Progress
 from nodes.errors import ConfigError, UserError
 from nodes.rosenv import create_node, init_rclpy
+from nodes.sim.bus import LocalBus
 from nodes.sim.cpu import CpuSplit, thread_time
 from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
@@ -59,8 +60,11 @@ class SimNode:
 
     role = "node"
 
-    def __init__(self, args: Sequence[str] | None = None, cpu: CpuSplit | None = None) -> None:
+    def __init__(
+        self, args: Sequence[str] | None = None, cpu: CpuSplit | None = None, bus: LocalBus | None = None
+    ) -> None:
         self.cpu = cpu or CpuSplit()  # composed nodes share their process's
+        self.bus = bus or LocalBus()  # composed nodes: their deliveries to one another
         self.stop_requested = False
         self.inputs: tuple[Topic, ...] = inputs_of(self.role)
         self.outputs: tuple[Topic, ...] = outputs_of(self.role)
@@ -95,7 +99,7 @@ class SimNode:
         )
         self.flow_publishers = {progress_topic(self.name): self.progress_pub}
         self.inbox = Inbox({self._full(t.name): t.order for t in self.inputs})
-        self.subscriptions = [self._subscribe(inp, qos) for inp in self.inputs]
+        self.subscriptions = [s for inp in self.inputs if (s := self._subscribe(inp, qos)) is not None]
         self.watermark = READY_T
         self._progress_due = False
         self._progress_sent_wall = 0.0
@@ -104,10 +108,9 @@ class SimNode:
         producers = self.producers()
         self.watermarks = Watermarks(producers)
         self.progress_subscriptions = [
-            self.node.create_subscription(
-                self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
-            )
+            s
             for name in producers
+            if (s := self.listen(PROGRESS.type, progress_topic(name), self._on_progress, qos)) is not None
         ]
 
     # ---- to implement --------------------------------------------------------------------------
@@ -137,9 +140,28 @@ class SimNode:
         """Called on the way out, also after an interrupt or an error (release files here)."""
 
     # ---- helpers for subclasses ------------------------------------------------------------------
-    def publish(self, topic: str, msg: Any) -> None:
-        self.publishers[topic].publish(msg)
-        self.published[self._full(topic)] += 1
+    def publish(self, topic: str, data: bytes, record: Any = None) -> None:
+        """CDR ``data`` on ``topic`` (``record``: what it encodes, for the readers in this process)."""
+        full, pub = self._full(topic), self.publishers[topic]
+        self._send(full, pub, data, record)
+        self.published[full] += 1
+
+    def _send(self, full: str, pub: Any, data: bytes, record: Any) -> None:
+        """To the readers in other processes by DDS (if any, when some are in this one), and to these."""
+        local = self.bus.readers.get(full)
+        if not local or pub.get_subscription_count():
+            pub.publish(data)
+        if local:
+            self.bus.deliver(full, data, record)
+
+    def listen(self, type_name: str, topic: str, callback: Any, qos: Any) -> Any:
+        """``callback(data, record=None)`` on each message of ``topic``: by the bus if its producer is in
+        this process (None returned), else a raw DDS subscription (returned)."""
+        full = self._full(topic)
+        if self.bus.carries(full):
+            self.bus.subscribe(full, callback)
+            return None
+        return self.node.create_subscription(self._type(type_name), topic, callback, qos, raw=True)
 
     def set_watermark(self, t: float) -> None:
         """All outputs stamped <= t are published; consumers hear of it within PROGRESS_INTERVAL_S."""
@@ -185,20 +207,20 @@ class SimNode:
     def _subscribe(self, topic: Topic, qos) -> Any:
         full, decode, codec, seconds = self._full(topic.name), topic.decode, self.codec, self.cpu.seconds
 
-        def on_message(data: bytes) -> None:
+        def on_message(data: bytes, record: Any = None) -> None:
             t0 = thread_time()
-            record, t = decode(codec, data), codec.time_of(data)
+            record, t = decode(codec, data) if record is None else record, codec.time_of(data)
             t1 = thread_time()
             self.watermarks.on_message(full)
             self.inbox.push(t, full, record)
             seconds["codec"] += t1 - t0
             seconds["flow"] += thread_time() - t1
 
-        return self.node.create_subscription(self._type(topic.type), topic.name, on_message, qos, raw=True)
+        return self.listen(topic.type, topic.name, on_message, qos)
 
-    def _on_progress(self, msg: Any) -> None:
+    def _on_progress(self, msg: bytes, rec: Progress | None = None) -> None:
         t0 = thread_time()
-        self.watermarks.on_progress(self._checked(self.codec.from_progress(msg)))
+        self.watermarks.on_progress(self._checked(rec or self.codec.from_progress(msg)))
         self.cpu.seconds["flow"] += thread_time() - t0
 
     def _checked(self, rec: Progress) -> Progress:
@@ -218,7 +240,7 @@ class SimNode:
         rec = Progress(self.name, self.watermark, dict(self.published), done, self.param["run_id"])
         data = self.codec.progress(rec)
         self.cpu.seconds["flow"] += thread_time() - t0
-        self.progress_pub.publish(data)
+        self._send(progress_topic(self.name), self.progress_pub, data, rec)
 
     def _flush_progress(self) -> None:
         """Progress records only steer flow control, never the data, so they are rate-limited in
@@ -240,12 +262,12 @@ class SimNode:
         # and a producer's last one before it waits on us (a replay's window) is needed
         readers = [*self.subscriptions, *self.progress_subscriptions]
         missing = [f"a publisher of {s.topic_name}" for s in readers if s.get_publisher_count() == 0]
-        expect = self._expected_subscribers()  # by full topic name
+        expect = self._expected_subscribers()  # by full topic name; less those the bus serves
         for topic, pub in {**self.publishers, **self.flow_publishers}.items():
             topic = self._full(topic)
-            n = pub.get_subscription_count()
-            if n < expect.get(topic, 0):
-                missing.append(f"{expect[topic]} subscribers of {topic} (has {n})")
+            n, want = pub.get_subscription_count(), expect.get(topic, 0) - self.bus.count(topic)
+            if n < want:
+                missing.append(f"{want} subscribers of {topic} in other processes (has {n})")
         return missing
 
     def _pump(self) -> None:
@@ -362,7 +384,7 @@ class ModelNode(SimNode):
         for name, record in outputs:
             data = encode[name](codec, record)
             seconds["codec"] += thread_time() - t1
-            self.publish(name, data)
+            self.publish(name, data, record)
             t1 = thread_time()
         self.set_watermark(self.model.watermark)
 
@@ -382,13 +404,18 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
     return run_nodes([(cls, argv)], argv)
 
 
-def run_nodes(members: Sequence[tuple[type[SimNode], Sequence[str]]], init_args: Sequence[str] = ()) -> int:
+def run_nodes(
+    members: Sequence[tuple[type[SimNode], Sequence[str]]],
+    init_args: Sequence[str] = (),
+    bus: LocalBus | None = None,
+) -> int:
     """Run nodes (class, ROS arguments) in this process, on one rclpy context (one DDS participant)
     and one executor: exit 0 when every one is done or on an interrupt, 2 on a user error, 1 on another.
 
     SIGINT/SIGTERM interrupt the start-up at once (nothing is recorded yet) and, once the nodes run,
     stop them between two callbacks (:meth:`SimNode.request_stop`); rclpy installs no handler of its own.
-    ``init_args``: the process's global ROS arguments (a single node's own; none for composed nodes).
+    ``init_args``: the process's global ROS arguments (a single node's own; none for composed nodes);
+    ``bus``: the deliveries between composed nodes (``nodes.sim.bus``).
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
@@ -407,7 +434,7 @@ def run_nodes(members: Sequence[tuple[type[SimNode], Sequence[str]]], init_args:
     try:
         for cls, argv in members:
             role = cls.role
-            nodes.append(cls(list(argv), cpu=cpu))
+            nodes.append(cls(list(argv), cpu=cpu, bus=bus))
         role = ", ".join(n.name for n in nodes) if len(nodes) > 1 else role
         for signum in STOP_SIGNALS:
             signal.signal(signum, stop)

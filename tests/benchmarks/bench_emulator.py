@@ -1,6 +1,6 @@
 """Emulator speed: a scenario run end to end (``navloop run``), against its models run alone.
 
-    python tests/benchmarks/bench_emulator.py [--baseline CHECKOUT] [SCENARIO ...]
+    python tests/benchmarks/bench_emulator.py [--baseline CHECKOUT] [--compose SCOPE] [SCENARIO ...]
     (default: the MMS1 and the formation baseline)
 
 Prints wall time, simulated-time speed-up, messages per second, peak memory, and per node the split of
@@ -12,7 +12,8 @@ alone (``nodes.launch.batch``, for every spacecraft). The machine's load average
 ``--baseline CHECKOUT`` first runs each scenario with the code of another checkout (e.g. a worktree of
 main; same Python environment), and prints its wall time, CPU and memory (a checkout without the nodes'
 CPU split shows the launcher's 2-s samples of each process), so that before and after are measured
-back to back under the same load.
+back to back under the same load. ``--compose SCOPE`` runs this checkout's nodes composed
+(``navloop run --compose SCOPE``; the baseline as it runs by default).
 """
 
 from __future__ import annotations
@@ -48,11 +49,11 @@ def split_table(split: dict[str, dict[str, float]]) -> list[str]:
     return rows
 
 
-def navloop_run(checkout: Path, path: str) -> dict:
+def navloop_run(checkout: Path, path: str, *options: str) -> dict:
     """``navloop run`` of a scenario with the code of ``checkout``; its run.json."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        cmd = [sys.executable, "-m", "nodes.cli", "run", str(ROOT / path), "--out", str(out), "--quiet"]
+        cmd = [sys.executable, "-m", "nodes.cli", "run", str(ROOT / path), "--out", str(out), "--quiet", *options]
         subprocess.run(cmd, check=True, cwd=checkout, stdout=subprocess.DEVNULL)
         return json.loads((out / "run.json").read_text())
 
@@ -75,16 +76,16 @@ def baseline(checkout: Path, path: str) -> None:
     print(f"{summary(run)}; CPU {cpu:.1f} s")
 
 
-def bench(path: str) -> None:
+def bench(path: str, *options: str) -> None:
     scenario = load_scenario(ROOT / path)
     load = os.getloadavg()
-    run = navloop_run(ROOT, path)
+    run = navloop_run(ROOT, path, *options)
     models = {sc: run_models(scenario, sc).seconds for sc in scenario.names}
     model_cpu = sum(sum(s.values()) for s in models.values())
     split = run["cpu_split"]
     run_cpu = sum(s["total"] for s in split.values())
     timed_models = sum(s.get("models", 0.0) for s in split.values())
-    print(f"== {path}: {len(scenario.names)} spacecraft, {scenario.duration_s / 86400:.1f} days")
+    print(f"== {path}: {len(scenario.names)} spacecraft, {scenario.duration_s / 86400:.1f} days {' '.join(options)}")
     print(f"load average before the run {load[0]:.1f}, after {os.getloadavg()[0]:.1f}")
     print(summary(run))
     print("\n".join(split_table(split)))
@@ -102,7 +103,10 @@ if __name__ == "__main__":
     before = None
     if args[:1] == ["--baseline"]:
         before, args = Path(args[1]).resolve(), args[2:]
+    options = []
+    if args[:1] == ["--compose"]:
+        options, args = args[:2], args[2:]
     for p in args or DEFAULT:
         if before is not None:
             baseline(before, p)
-        bench(p)
+        bench(p, *options)

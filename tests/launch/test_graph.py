@@ -56,3 +56,26 @@ def test_a_split_run_is_the_same_graph_on_every_host() -> None:
     assert here | there == {p.name for p in whole} and not here & there
     assert {"/navloop/sim_clock", "/navloop/recorder", "/mms2/geons"} <= here
     assert {"/mms3/truth_world", "/mms4/geons"} <= there and len(there) == 2 * 4
+
+
+
+def test_a_composed_process_runs_each_node_with_its_own_arguments() -> None:
+    """``--compose``: the nodes of a spacecraft (or of the run) in one process, each given the very
+    arguments it has alone; the remote nodes of a split run are left to their host."""
+    from nodes.launch.graph import compose, split
+    from nodes.sim.compose import members
+
+    def graph():
+        return build_graph(["mms1", "mms2"], "/tmp/s.yaml", 3, "/tmp/b", run_id="0123abcd9f9f")
+
+    alone = sorted((p.module, p.argv("python")[3:]) for p in graph())
+    for scope, names in [("spacecraft", ["/navloop", "/mms1", "/mms2"]), ("run", ["/navloop/run"])]:
+        composed = compose(graph(), scope)
+        assert [p.name for p in composed] == names
+        given = [m for p in composed for m in members(p.argv("python")[3:])]
+        assert given == [(m.module, m.argv("python")[3:]) for p in composed for m in p.nodes()]
+        assert sorted(given) == alone
+    composed = compose(split(graph(), ["mms2"], joining=True), "run")
+    assert [p.name for p in composed if not p.remote] == ["/navloop/run"]
+    assert [m.name for m in composed[0].members] == [f"/mms2/{r}" for r in ("truth_world", "navigator", "gnc_averager", "geons")]
+    assert len(composed) == 1 + 2 + 4 and all(p.remote for p in composed[1:])

@@ -95,13 +95,9 @@ class RecorderNode(SimNode):
         for name, type_name in topics.items():
             self.bag.add_topic(name, type_name, RECORDED_QOS)
             # raw: the serialized bytes are written as they are; no publisher is required to exist
-            self.recording[name] = self.node.create_subscription(
-                self._type(type_name), name, self._writer_for(name), qos, raw=True
-            )
+            self.recording[name] = self.listen(type_name, name, self._writer_for(name), qos)
         for name in self.external:
-            self.node.create_subscription(
-                self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
-            )
+            self.listen(PROGRESS.type, progress_topic(name), self._on_progress, qos)
         for name, type_name in view_topics(self.scenario.names).items() if self.view else ():
             self.bag.add_topic(name, type_name, RECORDED_QOS)
         self.final_published: dict[str, int] = {}
@@ -160,7 +156,7 @@ class RecorderNode(SimNode):
         decode = self.view_decoders.get(topic) if self.view else None
         live, clock, seconds = self.live, topic == CLOCK.name, self.cpu.seconds
 
-        def write(data: bytes) -> None:
+        def write(data: bytes, record: Any = None) -> None:
             if self.write_error is not None:
                 return
             t0 = thread_time()
@@ -200,8 +196,8 @@ class RecorderNode(SimNode):
             f"{sum(kept.values())} messages of its complete chunks"
         )
 
-    def _on_progress(self, msg: Any) -> None:
-        rec = self.codec.from_progress(msg)
+    def _on_progress(self, msg: bytes, rec: Any = None) -> None:
+        rec = rec or self.codec.from_progress(msg)
         if rec.node not in self.external or rec.run:  # an external node started by hand knows no run id
             self._checked(rec)
         if rec.node in self.external:

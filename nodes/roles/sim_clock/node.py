@@ -57,7 +57,7 @@ class SimClock(SimNode):
                 return
             if self.rate > 0 and time.monotonic() - self.t_start_wall < t / self.rate:
                 return
-            self.publish(CLOCK.name, self.codec.clock(t))
+            self.publish(CLOCK.name, self.codec.clock(t), t)
             self.next_tick += 1
             self.set_watermark(t)
         if not self.done:
