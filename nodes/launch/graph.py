@@ -185,7 +185,8 @@ def compose(processes: list[Process], scope: str) -> list[Process]:
 
 def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = "") -> list[Process]:
     """Common parameters, and the subscribers each publisher must see before its node announces itself
-    (every node also subscribes to /clock through its sim-time source)."""
+    (every node also subscribes to /clock through its sim-time source, and the launcher, its watchdog,
+    to every node's progress: a run shorter than discovery's delay would otherwise leave it unheard)."""
     run_id = run_id or new_run_id(fingerprint(seed))  # every record of the run carries it
     readers: dict[str, int] = {}
     for q in processes:  # an external node is waited for on its inputs only (not /clock, nor progress)
@@ -194,8 +195,9 @@ def wire(processes: list[Process], scenario_path: str, seed: int, run_id: str = 
     started = sum(not q.external for q in processes)
     for p in processes:
         p.params = {"scenario": scenario_path, "seed": seed, "run_id": run_id, **p.params}
-        topics = [*p.publishes, *map(progress_topic, [p.name, *p.speaks_for])]
-        expect = {t: readers.get(t, 0) + (started if t == CLOCK.name else 0) for t in topics}
+        progress = list(map(progress_topic, [p.name, *p.speaks_for]))
+        expect = {t: readers.get(t, 0) + (started if t == CLOCK.name else 0) for t in p.publishes}
+        expect |= {t: readers.get(t, 0) + 1 for t in progress}
         p.params["expect_subscribers"] = [f"{t}={n}" for t, n in expect.items() if n]
     return processes
 

@@ -18,7 +18,8 @@ from typing import Any
 from msgs_py.contract import EVERY_NODE, node_name, producer_of, progress_topic, spacecraft_roles, split_topic
 from msgs_py.contract import topic as contract_topic
 
-Reader = Callable[[bytes, Any], None]  # (CDR bytes, the record they encode)
+Reader = Callable[[bytes | None, Any], None]  # (CDR bytes, the record they encode; a progress record's
+# readers here get the record only)
 
 
 class LocalBus:
@@ -28,6 +29,7 @@ class LocalBus:
         self.nodes = frozenset(local)
         self.progress = frozenset(map(progress_topic, self.nodes))
         self.readers: dict[str, list[Reader]] = {}
+        self.delivered = False  # since take_delivered()
 
     def carries(self, topic: str) -> bool:
         """Whether ``topic``'s producer is a node of this process."""
@@ -48,6 +50,12 @@ class LocalBus:
         """The readers of ``topic`` in this process."""
         return len(self.readers.get(topic, ()))
 
-    def deliver(self, topic: str, data: bytes, record: Any) -> None:
+    def deliver(self, topic: str, data: bytes | None, record: Any) -> None:
         for reader in self.readers.get(topic, ()):
             reader(data, record)
+            self.delivered = True
+
+    def take_delivered(self) -> bool:
+        """Whether anything was delivered since the last call."""
+        delivered, self.delivered = self.delivered, False
+        return delivered

@@ -101,7 +101,8 @@ class SimNode:
         self.inbox = Inbox({self._full(t.name): t.order for t in self.inputs})
         self.subscriptions = [s for inp in self.inputs if (s := self._subscribe(inp, qos)) is not None]
         self.watermark = READY_T
-        self._progress_due = False
+        self._progress_due = False  # a record to publish by DDS
+        self._local_progress_due = False  # a record for the readers in this process
         self._progress_sent_wall = 0.0
         self.done = False
         self.setup()
@@ -169,7 +170,7 @@ class SimNode:
             t = self.scenario.duration_s
         if t > self.watermark:
             self.watermark = t
-            self._progress_due = True
+            self._progress_due = self._local_progress_due = True
 
     # ---- machinery ---------------------------------------------------------------------------------
     def _full(self, topic: str) -> str:
@@ -233,18 +234,29 @@ class SimNode:
             )
         return rec
 
+    def _progress(self, done: bool = False) -> Progress:
+        return Progress(self.name, self.watermark, dict(self.published), done, self.param["run_id"])
+
     def _send_progress(self, done: bool = False) -> None:
-        self._progress_due = False
+        self._progress_due = self._local_progress_due = False
         self._progress_sent_wall = time.monotonic()
         t0 = thread_time()
-        rec = Progress(self.name, self.watermark, dict(self.published), done, self.param["run_id"])
+        rec = self._progress(done)
         data = self.codec.progress(rec)
         self.cpu.seconds["flow"] += thread_time() - t0
         self._send(progress_topic(self.name), self.progress_pub, data, rec)
 
     def _flush_progress(self) -> None:
         """Progress records only steer flow control, never the data, so they are rate-limited in
-        wall-clock time (at most one per PROGRESS_INTERVAL_S) without any effect on results."""
+        wall-clock time (at most one per PROGRESS_INTERVAL_S by DDS) without any effect on results.
+        The readers in this process (composed nodes) get each one at once: a call, not a message."""
+        if self._local_progress_due:
+            self._local_progress_due = False
+            topic = progress_topic(self.name)
+            if self.bus.count(topic):
+                t0 = thread_time()
+                self.bus.deliver(topic, None, self._progress())
+                self.cpu.seconds["flow"] += thread_time() - t0
         if self._progress_due and time.monotonic() - self._progress_sent_wall >= PROGRESS_INTERVAL_S:
             self._send_progress()
 
@@ -319,7 +331,8 @@ def spin_nodes(nodes: Sequence[SimNode]) -> None:
                 if node.watermark == READY_T:
                     node._send_progress()  # the start-up announcement, until inputs flow
             announced = time.monotonic()
-        executor.spin_once(timeout_sec=PROGRESS_INTERVAL_S)
+        # no wait while the nodes here have delivered to one another: they have work
+        executor.spin_once(timeout_sec=0.0 if nodes[0].bus.take_delivered() else PROGRESS_INTERVAL_S)
         for node in running:
             node._pump()
             node._flush_progress()
