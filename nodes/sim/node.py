@@ -13,6 +13,7 @@ to expect; the clock driver starts when every node has announced itself.
 from __future__ import annotations
 
 import contextlib
+import gc
 import math
 import os
 import signal
@@ -34,6 +35,9 @@ from nodes.sim.qos import reliable_keep_all
 
 READY_T = -1.0e9  # the announced watermark before the first input (model seconds)
 PROGRESS_INTERVAL_S = 0.02  # wall-clock seconds between two progress records of a node, at most
+# ... by DDS when every consumer of them is in the node's process (composed), the launcher aside: its
+# status and watchdog (2-s period, 120-s stalls) need far fewer
+WATCHED_INTERVAL_S = 0.5
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -104,6 +108,7 @@ class SimNode:
         self._progress_due = False  # a record to publish by DDS
         self._local_progress_due = False  # a record for the readers in this process
         self._progress_sent_wall = 0.0
+        self._progress_interval = PROGRESS_INTERVAL_S  # by DDS (see _pace_progress)
         self.done = False
         self.setup()
         producers = self.producers()
@@ -257,8 +262,15 @@ class SimNode:
                 t0 = thread_time()
                 self.bus.deliver(topic, None, self._progress())
                 self.cpu.seconds["flow"] += thread_time() - t0
-        if self._progress_due and time.monotonic() - self._progress_sent_wall >= PROGRESS_INTERVAL_S:
+        if self._progress_due and time.monotonic() - self._progress_sent_wall >= self._progress_interval:
             self._send_progress()
+
+    def _pace_progress(self) -> None:
+        """Once started: DDS carries this node's progress at WATCHED_INTERVAL_S when the graph's
+        consumers of it are all in this process (the launcher's subscriber aside)."""
+        topic = progress_topic(self.name)
+        if self.bus.count(topic) and self._expected_subscribers().get(topic, 0) <= self.bus.count(topic) + 1:
+            self._progress_interval = WATCHED_INTERVAL_S
 
     def _expected_subscribers(self) -> dict[str, int]:
         out = {}
@@ -324,6 +336,8 @@ def spin_nodes(nodes: Sequence[SimNode]) -> None:
             waiting_since = time.monotonic()
     for node in nodes:
         node.cpu.started()
+        node._pace_progress()
+    gc.freeze()  # what start-up built (modules, models' tables) lives on: the collector need not rescan it
     running = list(nodes)
     while running and not stopping():
         if time.monotonic() - announced > 0.2:
