@@ -57,7 +57,12 @@ class Process:
 
     def argv(self, python: str) -> list[str]:
         if self.members:
-            return [python, "-m", self.module, *(a for m in self.members for a in ["-m", *m.argv(python)[2:]])]
+            return [
+                python,
+                "-m",
+                self.module,
+                *(a for m in self.members for a in ["-m", *m.argv(python)[2:]]),
+            ]
         args = [python, "-m", self.module, "--ros-args", "-r", f"__ns:={self.namespace}"]
         for key, value in self.params.items():
             args += ["-p", f"{key}:={_param(value)}"]

@@ -241,7 +241,8 @@ class Supervisor:
         out = []
         stopped_now = set()
         late = [] if self.external else self.watchdog.start_stalled(now)  # an external node may take its time
-        local = {n.name for p in self.specs for n in p.nodes()}  # another host's nodes may join when they like
+        # another host's nodes may join when they like
+        local = {n.name for p in self.specs for n in p.nodes()}
         running_late = [n for n in late if n in local and not _stopped(self._pid(n) or 0)]
         if running_late:
             out.append(f"{', '.join(running_late)}: not ready after {self.stall_s:.0f} s of start-up")

@@ -46,16 +46,3 @@ RUN_NODES = {
     "nodes.roles.sim_clock": "nodes.roles.sim_clock.node:SimClock",
     "nodes.roles.recorder": "nodes.roles.recorder.node:RecorderNode",
 }
-
-
-def node_class(module: str) -> type:
-    """The SimNode class that ``python -m module`` runs (a spacecraft role or a run-wide node)."""
-    from nodes.sim.node import ModelNode
-
-    for role in SPACECRAFT_ROLES.values():
-        if role.node == module:
-            return ModelNode.of(role.model_class())
-    if module not in RUN_NODES:
-        raise KeyError(f"{module}: not a node a composed process can run ({', '.join(RUN_NODES)} or a spacecraft role)")
-    name, _, cls = RUN_NODES[module].partition(":")
-    return getattr(importlib.import_module(name), cls)

@@ -35,6 +35,24 @@ def members(argv: Sequence[str]) -> list[tuple[str, list[str]]]:
     return out
 
 
+def node_class(module: str) -> type:
+    """The SimNode class that ``python -m module`` runs (a spacecraft role or a run-wide node)."""
+    import importlib
+
+    from nodes.roles import RUN_NODES, SPACECRAFT_ROLES
+    from nodes.sim.node import ModelNode
+
+    for role in SPACECRAFT_ROLES.values():
+        if role.node == module:
+            return ModelNode.of(role.model_class())
+    if module not in RUN_NODES:
+        raise KeyError(
+            f"{module}: not a node a composed process runs ({', '.join(RUN_NODES)} or a spacecraft role)"
+        )
+    name, _, cls = RUN_NODES[module].partition(":")
+    return getattr(importlib.import_module(name), cls)
+
+
 def namespace_of(args: Sequence[str]) -> str:
     """The namespace a node's ROS arguments give it (``-r __ns:=/mms1``), "/" without one."""
     for arg in args:
@@ -44,7 +62,6 @@ def namespace_of(args: Sequence[str]) -> str:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    from nodes.roles import node_class
     from nodes.sim.bus import LocalBus
     from nodes.sim.node import run_nodes
 

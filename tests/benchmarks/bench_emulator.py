@@ -53,7 +53,17 @@ def navloop_run(checkout: Path, path: str, *options: str) -> dict:
     """``navloop run`` of a scenario with the code of ``checkout``; its run.json."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "run"
-        cmd = [sys.executable, "-m", "nodes.cli", "run", str(ROOT / path), "--out", str(out), "--quiet", *options]
+        cmd = [
+            sys.executable,
+            "-m",
+            "nodes.cli",
+            "run",
+            str(ROOT / path),
+            "--out",
+            str(out),
+            "--quiet",
+            *options,
+        ]
         subprocess.run(cmd, check=True, cwd=checkout, stdout=subprocess.DEVNULL)
         return json.loads((out / "run.json").read_text())
 
@@ -85,7 +95,9 @@ def bench(path: str, *options: str) -> None:
     split = run["cpu_split"]
     run_cpu = sum(s["total"] for s in split.values())
     timed_models = sum(s.get("models", 0.0) for s in split.values())
-    print(f"== {path}: {len(scenario.names)} spacecraft, {scenario.duration_s / 86400:.1f} days {' '.join(options)}")
+    print(
+        f"== {path}: {len(scenario.names)} spacecraft, {scenario.duration_s / 86400:.1f} days {' '.join(options)}"
+    )
     print(f"load average before the run {load[0]:.1f}, after {os.getloadavg()[0]:.1f}")
     print(summary(run))
     print("\n".join(split_table(split)))

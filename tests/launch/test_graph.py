@@ -58,7 +58,6 @@ def test_a_split_run_is_the_same_graph_on_every_host() -> None:
     assert {"/mms3/truth_world", "/mms4/geons"} <= there and len(there) == 2 * 4
 
 
-
 def test_a_composed_process_runs_each_node_with_its_own_arguments() -> None:
     """``--compose``: the nodes of a spacecraft (or of the run) in one process, each given the very
     arguments it has alone; the remote nodes of a split run are left to their host."""
@@ -77,5 +76,7 @@ def test_a_composed_process_runs_each_node_with_its_own_arguments() -> None:
         assert sorted(given) == alone
     composed = compose(split(graph(), ["mms2"], joining=True), "run")
     assert [p.name for p in composed if not p.remote] == ["/navloop/run"]
-    assert [m.name for m in composed[0].members] == [f"/mms2/{r}" for r in ("truth_world", "navigator", "gnc_averager", "geons")]
+    assert [m.name for m in composed[0].members] == [
+        f"/mms2/{r}" for r in ("truth_world", "navigator", "gnc_averager", "geons")
+    ]
     assert len(composed) == 1 + 2 + 4 and all(p.remote for p in composed[1:])
