@@ -245,7 +245,7 @@ class Supervisor:
         local = {n.name for p in self.specs for n in p.nodes()}
         running_late = [n for n in late if n in local and not _stopped(self._pid(n) or 0)]
         if running_late:
-            out.append(f"{', '.join(running_late)}: not ready after {self.stall_s:.0f} s of start-up")
+            out.append(f"{', '.join(running_late)}: not ready after {self.watchdog.startup_s:.0f} s of start-up")
         for s in self.watchdog.stalls(now):
             pid = self._pid(s.node)
             who = (
