@@ -84,6 +84,8 @@ def baseline(checkout: Path, path: str) -> None:
     cpu = sum(s["total"] for s in split.values()) if split else sum(run["cpu_s"].values())
     print(f"== before ({checkout}): {path}, load average {load:.1f} -> {os.getloadavg()[0]:.1f}")
     print(f"{summary(run)}; CPU {cpu:.1f} s")
+    if split:
+        print("\n".join(split_table(split)))
 
 
 def bench(path: str, *options: str) -> None:
