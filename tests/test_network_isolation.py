@@ -31,7 +31,8 @@ PROBE = textwrap.dedent(
     ip addr add 10.213.7.1/24 dev nlveth0
     ip link set nlveth0 up
     ip link set nlveth1 up
-    sleep 2
+    # wait for the carrier (the pair comes up asynchronously) rather than for a fixed time
+    i=0; until ip link show nlveth0 | grep -q "state UP"; do i=$((i+1)); [ $i -lt 600 ]; sleep 0.05; done
     ip -s -j link show nlveth0
     "$@" >&2
     ip -s -j link show nlveth0
