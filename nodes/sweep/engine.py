@@ -37,6 +37,7 @@ class LocalEngine:
         self.slots = max(1, jobs)
         self._pool = self._new_pool()
         self._lost: dict[str, int] = {}
+        self._stopping = False  # interrupted: a task whose worker died is not run again
         self._lock = threading.Lock()  # callbacks (pool thread) and the client may both replace the pool
 
     def _new_pool(self) -> ProcessPoolExecutor:
@@ -45,7 +46,7 @@ class LocalEngine:
     def submit(self, task: Task, done: Callable[[Task, Future], None]) -> None:
         def finished(future: Future) -> None:
             lost = not future.cancelled() and isinstance(future.exception(), BrokenProcessPool)
-            if lost and self._lost.get(task.key, 0) < MAX_LOST:
+            if lost and not self._stopping and self._lost.get(task.key, 0) < MAX_LOST:
                 self._lost[task.key] = self._lost.get(task.key, 0) + 1
                 self.submit(task, done)  # on a new pool
             else:
@@ -63,7 +64,9 @@ class LocalEngine:
                 return self._pool.submit(run_task, task)
 
     def interrupt(self) -> None:
-        """Ctrl-C: running tasks get SIGINT (a ROS task stops its launcher cleanly), queued ones go."""
+        """Ctrl-C: running tasks get SIGINT (a ROS task stops its launcher cleanly), queued ones go.
+        A worker still starting dies of the SIGINT and breaks the pool; its task is not run again."""
+        self._stopping = True
         for proc in list((self._pool._processes or {}).values()):  # the pool's own workers (no API)
             if proc.is_alive():
                 os.kill(proc.pid, signal.SIGINT)

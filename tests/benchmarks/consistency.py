@@ -115,6 +115,8 @@ def main() -> int:
     parser.add_argument("--json", type=Path, default=None, help="also write every figure here")
     args = parser.parse_args()
     from nodes.sweep.cache import Store
+    from nodes.cli import heed_sigint
+    from nodes.sweep.command import sigterm_as_ctrl_c
     from nodes.sweep.engine import make_engine
     from nodes.sweep.run import make_tasks, run_tasks
     from nodes.sweep.spec import load_sweep
@@ -130,12 +132,17 @@ def main() -> int:
         ]
         plan.append((sweep, [only_judged_spacecraft(t, sweep.spacecraft) for t in tasks]))
     n_tasks = sum(len(t) for _, t in plan)
+    heed_sigint()  # also when started in a script's background: the workers stop on the engine's SIGINT
     wall0 = time.perf_counter()
     engine = make_engine("local", max(1, min(args.jobs, n_tasks)))
     outcomes = {}
     try:
-        for sweep, tasks in plan:
-            outcomes[sweep.name] = run_tasks(tasks, engine, Store(args.out / sweep.name), sweep.name)
+        with sigterm_as_ctrl_c():  # SIGTERM, like Ctrl-C, stops the running tasks; finished ones stay cached
+            for sweep, tasks in plan:
+                outcomes[sweep.name] = run_tasks(tasks, engine, Store(args.out / sweep.name), sweep.name)
+    except KeyboardInterrupt:
+        print(f"consistency: interrupted; finished tasks are kept in {args.out} (a rerun reuses them)")
+        return 130
     finally:
         engine.close()
     wall = time.perf_counter() - wall0
