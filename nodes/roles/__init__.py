@@ -40,3 +40,9 @@ SPACECRAFT_ROLES: dict[str, Role] = {
     "gnc_averager": _builtin("gnc_averager", "GncAveragerModel"),
     "geons": _builtin("geons", "GeonsModel"),
 }
+
+# The run-wide nodes a composed process can host (nodes.sim.compose): module -> "module:Class".
+RUN_NODES = {
+    "nodes.roles.sim_clock": "nodes.roles.sim_clock.node:SimClock",
+    "nodes.roles.recorder": "nodes.roles.recorder.node:RecorderNode",
+}

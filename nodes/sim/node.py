@@ -13,6 +13,7 @@ to expect; the clock driver starts when every node has announced itself.
 from __future__ import annotations
 
 import contextlib
+import gc
 import math
 import os
 import signal
@@ -27,12 +28,16 @@ from msgs_py.contract import DIAGNOSTICS, PROGRESS, Topic, inputs_of, outputs_of
 from msgs_py.records import Progress
 from nodes.errors import ConfigError, UserError
 from nodes.rosenv import create_node, init_rclpy
+from nodes.sim.bus import LocalBus
 from nodes.sim.cpu import CpuSplit, thread_time
 from nodes.sim.flow import Inbox, Watermarks
 from nodes.sim.qos import reliable_keep_all
 
 READY_T = -1.0e9  # the announced watermark before the first input (model seconds)
 PROGRESS_INTERVAL_S = 0.02  # wall-clock seconds between two progress records of a node, at most
+# ... by DDS when every consumer of them is in the node's process (composed), the launcher aside: its
+# status and watchdog (2-s period, 120-s stalls) need far fewer
+WATCHED_INTERVAL_S = 0.5
 
 
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -59,8 +64,11 @@ class SimNode:
 
     role = "node"
 
-    def __init__(self, args: Sequence[str] | None = None) -> None:
-        self.cpu = CpuSplit()
+    def __init__(
+        self, args: Sequence[str] | None = None, cpu: CpuSplit | None = None, bus: LocalBus | None = None
+    ) -> None:
+        self.cpu = cpu or CpuSplit()  # composed nodes share their process's
+        self.bus = bus or LocalBus()  # composed nodes: their deliveries to one another
         self.stop_requested = False
         self.inputs: tuple[Topic, ...] = inputs_of(self.role)
         self.outputs: tuple[Topic, ...] = outputs_of(self.role)
@@ -95,19 +103,20 @@ class SimNode:
         )
         self.flow_publishers = {progress_topic(self.name): self.progress_pub}
         self.inbox = Inbox({self._full(t.name): t.order for t in self.inputs})
-        self.subscriptions = [self._subscribe(inp, qos) for inp in self.inputs]
+        self.subscriptions = [s for inp in self.inputs if (s := self._subscribe(inp, qos)) is not None]
         self.watermark = READY_T
-        self._progress_due = False
+        self._progress_due = False  # a record to publish by DDS
+        self._local_progress_due = False  # a record for the readers in this process
         self._progress_sent_wall = 0.0
+        self._progress_interval = PROGRESS_INTERVAL_S  # by DDS (see _pace_progress)
         self.done = False
         self.setup()
         producers = self.producers()
         self.watermarks = Watermarks(producers)
         self.progress_subscriptions = [
-            self.node.create_subscription(
-                self._type(PROGRESS.type), progress_topic(name), self._on_progress, qos, raw=True
-            )
+            s
             for name in producers
+            if (s := self.listen(PROGRESS.type, progress_topic(name), self._on_progress, qos)) is not None
         ]
 
     # ---- to implement --------------------------------------------------------------------------
@@ -137,9 +146,28 @@ class SimNode:
         """Called on the way out, also after an interrupt or an error (release files here)."""
 
     # ---- helpers for subclasses ------------------------------------------------------------------
-    def publish(self, topic: str, msg: Any) -> None:
-        self.publishers[topic].publish(msg)
-        self.published[self._full(topic)] += 1
+    def publish(self, topic: str, data: bytes, record: Any = None) -> None:
+        """CDR ``data`` on ``topic`` (``record``: what it encodes, for the readers in this process)."""
+        full, pub = self._full(topic), self.publishers[topic]
+        self._send(full, pub, data, record)
+        self.published[full] += 1
+
+    def _send(self, full: str, pub: Any, data: bytes, record: Any) -> None:
+        """To the readers in other processes by DDS (if any, when some are in this one), and to these."""
+        local = self.bus.readers.get(full)
+        if not local or pub.get_subscription_count():
+            pub.publish(data)
+        if local:
+            self.bus.deliver(full, data, record)
+
+    def listen(self, type_name: str, topic: str, callback: Any, qos: Any) -> Any:
+        """``callback(data, record=None)`` on each message of ``topic``: by the bus if its producer is in
+        this process (None returned), else a raw DDS subscription (returned)."""
+        full = self._full(topic)
+        if self.bus.carries(full):
+            self.bus.subscribe(full, callback)
+            return None
+        return self.node.create_subscription(self._type(type_name), topic, callback, qos, raw=True)
 
     def set_watermark(self, t: float) -> None:
         """All outputs stamped <= t are published; consumers hear of it within PROGRESS_INTERVAL_S."""
@@ -147,7 +175,7 @@ class SimNode:
             t = self.scenario.duration_s
         if t > self.watermark:
             self.watermark = t
-            self._progress_due = True
+            self._progress_due = self._local_progress_due = True
 
     # ---- machinery ---------------------------------------------------------------------------------
     def _full(self, topic: str) -> str:
@@ -185,20 +213,20 @@ class SimNode:
     def _subscribe(self, topic: Topic, qos) -> Any:
         full, decode, codec, seconds = self._full(topic.name), topic.decode, self.codec, self.cpu.seconds
 
-        def on_message(data: bytes) -> None:
+        def on_message(data: bytes, record: Any = None) -> None:
             t0 = thread_time()
-            record, t = decode(codec, data), codec.time_of(data)
+            record, t = decode(codec, data) if record is None else record, codec.time_of(data)
             t1 = thread_time()
             self.watermarks.on_message(full)
             self.inbox.push(t, full, record)
             seconds["codec"] += t1 - t0
             seconds["flow"] += thread_time() - t1
 
-        return self.node.create_subscription(self._type(topic.type), topic.name, on_message, qos, raw=True)
+        return self.listen(topic.type, topic.name, on_message, qos)
 
-    def _on_progress(self, msg: Any) -> None:
+    def _on_progress(self, msg: bytes, rec: Progress | None = None) -> None:
         t0 = thread_time()
-        self.watermarks.on_progress(self._checked(self.codec.from_progress(msg)))
+        self.watermarks.on_progress(self._checked(rec or self.codec.from_progress(msg)))
         self.cpu.seconds["flow"] += thread_time() - t0
 
     def _checked(self, rec: Progress) -> Progress:
@@ -211,20 +239,38 @@ class SimNode:
             )
         return rec
 
+    def _progress(self, done: bool = False) -> Progress:
+        return Progress(self.name, self.watermark, dict(self.published), done, self.param["run_id"])
+
     def _send_progress(self, done: bool = False) -> None:
-        self._progress_due = False
+        self._progress_due = self._local_progress_due = False
         self._progress_sent_wall = time.monotonic()
         t0 = thread_time()
-        rec = Progress(self.name, self.watermark, dict(self.published), done, self.param["run_id"])
+        rec = self._progress(done)
         data = self.codec.progress(rec)
         self.cpu.seconds["flow"] += thread_time() - t0
-        self.progress_pub.publish(data)
+        self._send(progress_topic(self.name), self.progress_pub, data, rec)
 
     def _flush_progress(self) -> None:
         """Progress records only steer flow control, never the data, so they are rate-limited in
-        wall-clock time (at most one per PROGRESS_INTERVAL_S) without any effect on results."""
-        if self._progress_due and time.monotonic() - self._progress_sent_wall >= PROGRESS_INTERVAL_S:
+        wall-clock time (at most one per PROGRESS_INTERVAL_S by DDS) without any effect on results.
+        The readers in this process (composed nodes) get each one at once: a call, not a message."""
+        if self._local_progress_due:
+            self._local_progress_due = False
+            topic = progress_topic(self.name)
+            if self.bus.count(topic):
+                t0 = thread_time()
+                self.bus.deliver(topic, None, self._progress())
+                self.cpu.seconds["flow"] += thread_time() - t0
+        if self._progress_due and time.monotonic() - self._progress_sent_wall >= self._progress_interval:
             self._send_progress()
+
+    def _pace_progress(self) -> None:
+        """Once started: DDS carries this node's progress at WATCHED_INTERVAL_S when the graph's
+        consumers of it are all in this process (the launcher's subscriber aside)."""
+        topic = progress_topic(self.name)
+        if self.bus.count(topic) and self._expected_subscribers().get(topic, 0) <= self.bus.count(topic) + 1:
+            self._progress_interval = WATCHED_INTERVAL_S
 
     def _expected_subscribers(self) -> dict[str, int]:
         out = {}
@@ -240,12 +286,12 @@ class SimNode:
         # and a producer's last one before it waits on us (a replay's window) is needed
         readers = [*self.subscriptions, *self.progress_subscriptions]
         missing = [f"a publisher of {s.topic_name}" for s in readers if s.get_publisher_count() == 0]
-        expect = self._expected_subscribers()  # by full topic name
+        expect = self._expected_subscribers()  # by full topic name; less those the bus serves
         for topic, pub in {**self.publishers, **self.flow_publishers}.items():
             topic = self._full(topic)
-            n = pub.get_subscription_count()
-            if n < expect.get(topic, 0):
-                missing.append(f"{expect[topic]} subscribers of {topic} (has {n})")
+            n, want = pub.get_subscription_count(), expect.get(topic, 0) - self.bus.count(topic)
+            if n < want:
+                missing.append(f"{want} subscribers of {topic} in other processes (has {n})")
         return missing
 
     def _pump(self) -> None:
@@ -270,31 +316,50 @@ class SimNode:
         self.stop_requested = True
 
     def spin(self) -> None:
-        executor = self.executor = make_executor()
-        executor.add_node(self.node)
-        announced = 0.0
-        waiting_since = time.monotonic()
-        while not self.stop_requested and (missing := self._unmatched()):
-            executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() - waiting_since > 5.0:
-                self.log.info(f"waiting for {'; '.join(missing)}")
-                waiting_since = time.monotonic()
-        self.cpu.started()
-        while not self.done and not self.stop_requested:
-            if self.watermark == READY_T and time.monotonic() - announced > 0.2:
-                self._send_progress()  # the start-up announcement, until inputs flow
-                announced = time.monotonic()
-            executor.spin_once(timeout_sec=PROGRESS_INTERVAL_S)
-            self._pump()
-            self._flush_progress()
-        if self.stop_requested:
-            return
-        from rclpy.duration import Duration
+        spin_nodes([self])
 
-        # let the recorder have everything before we exit; note what some subscriber still lacks
-        self.unacked = [
+
+def spin_nodes(nodes: Sequence[SimNode]) -> None:
+    """Run ``nodes`` (one, or several composed in one process) on one executor until every one is
+    done or one is asked to stop: the start-up handshake, then inputs, pumps and progress in turn."""
+    executor = make_executor()
+    for node in nodes:
+        node.executor = executor
+        executor.add_node(node.node)
+    announced = 0.0
+    waiting_since = time.monotonic()
+    stopping = lambda: any(n.stop_requested for n in nodes)  # noqa: E731
+    while not stopping() and (missing := [m for n in nodes for m in n._unmatched()]):
+        executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() - waiting_since > 5.0:
+            nodes[0].log.info(f"waiting for {'; '.join(missing)}")
+            waiting_since = time.monotonic()
+    for node in nodes:
+        node.cpu.started()
+        node._pace_progress()
+    gc.freeze()  # what start-up built (modules, models' tables) lives on: the collector need not rescan it
+    running = list(nodes)
+    while running and not stopping():
+        if time.monotonic() - announced > 0.2:
+            for node in running:
+                if node.watermark == READY_T:
+                    node._send_progress()  # the start-up announcement, until inputs flow
+            announced = time.monotonic()
+        # no wait while the nodes here have delivered to one another: they have work
+        executor.spin_once(timeout_sec=0.0 if nodes[0].bus.take_delivered() else PROGRESS_INTERVAL_S)
+        for node in running:
+            node._pump()
+            node._flush_progress()
+        running = [n for n in running if not n.done]
+    if stopping():
+        return
+    from rclpy.duration import Duration
+
+    # let the recorder have everything before we exit; note what some subscriber still lacks
+    for node in nodes:
+        node.unacked = [
             pub.topic_name
-            for pub in [*self.publishers.values(), self.progress_pub]
+            for pub in [*node.publishers.values(), node.progress_pub]
             if not pub.wait_for_all_acked(Duration(seconds=10))
         ]
 
@@ -346,7 +411,7 @@ class ModelNode(SimNode):
         for name, record in outputs:
             data = encode[name](codec, record)
             seconds["codec"] += thread_time() - t1
-            self.publish(name, data)
+            self.publish(name, data, record)
             t1 = thread_time()
         self.set_watermark(self.model.watermark)
 
@@ -361,29 +426,51 @@ def _interrupt(signum: int, frame: Any) -> None:
 
 
 def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
-    """Entry point of ``python -m nodes.<role>``: exit 0 when done or interrupted, 1 on an error.
+    """Entry point of ``python -m nodes.<role>``: exit 0 when done or interrupted, 1 on an error."""
+    argv = list(sys.argv if argv is None else argv)
+    return run_nodes([(cls, argv)], argv)
 
-    SIGINT/SIGTERM interrupt the start-up at once (nothing is recorded yet) and, once the node runs,
-    stop it between two callbacks (:meth:`SimNode.request_stop`); rclpy installs no handler of its own.
+
+def run_nodes(
+    members: Sequence[tuple[type[SimNode], Sequence[str]]],
+    init_args: Sequence[str] = (),
+    bus: LocalBus | None = None,
+) -> int:
+    """Run nodes (class, ROS arguments) in this process, on one rclpy context (one DDS participant)
+    and one executor: exit 0 when every one is done or on an interrupt, 2 on a user error, 1 on another.
+
+    SIGINT/SIGTERM interrupt the start-up at once (nothing is recorded yet) and, once the nodes run,
+    stop them between two callbacks (:meth:`SimNode.request_stop`); rclpy installs no handler of its own.
+    ``init_args``: the process's global ROS arguments (a single node's own; none for composed nodes);
+    ``bus``: the deliveries between composed nodes (``nodes.sim.bus``).
     """
     import rclpy
     from rclpy.signals import SignalHandlerOptions
 
-    argv = list(sys.argv if argv is None else argv)
     for signum in STOP_SIGNALS:
         signal.signal(signum, _interrupt)
-    init_rclpy(args=argv, signal_handler_options=SignalHandlerOptions.NO)
-    node = None
+    init_rclpy(args=list(init_args), signal_handler_options=SignalHandlerOptions.NO)
+    cpu = CpuSplit()  # the process's: composed nodes add up their timers in it
+    nodes: list[SimNode] = []
+    role = members[0][0].role
+
+    def stop(signum: int, frame: Any) -> None:
+        for node in nodes:
+            node.request_stop(signum, frame)
+
     try:
-        node = cls(argv)
+        for cls, argv in members:
+            role = cls.role
+            nodes.append(cls(list(argv), cpu=cpu, bus=bus))
+        role = ", ".join(n.name for n in nodes) if len(nodes) > 1 else role
         for signum in STOP_SIGNALS:
-            signal.signal(signum, node.request_stop)
-        node.spin()
+            signal.signal(signum, stop)
+        nodes[0].spin() if len(nodes) == 1 else spin_nodes(nodes)
         return 0
     except KeyboardInterrupt:
         return 0
     except UserError as exc:
-        _say(f"{cls.role}: {exc}")
+        _say(f"{role}: {exc}")
         return 2
     except SystemExit as exc:
         _say(str(exc))
@@ -392,14 +479,16 @@ def run_node(cls: type[SimNode], argv: Sequence[str] | None = None) -> int:
         _say(traceback.format_exc().rstrip())
         return 1
     finally:
-        if node is not None:
+        for node in nodes:
             node.close()
-            executor = getattr(node, "executor", None)
-            if executor is not None:  # release the node first: destroying it under an executor can hang
+        executor = getattr(nodes[0], "executor", None) if nodes else None
+        if executor is not None:  # release the nodes first: destroying one under an executor can hang
+            for node in nodes:
                 executor.remove_node(node.node)
-                executor.shutdown()
+            executor.shutdown()
+        for node in nodes:
             node.node.destroy_node()
         if rclpy.ok():
             rclpy.shutdown()
-        if node is not None:
-            node.cpu.write()  # the process's CPU through the DDS shutdown
+        if nodes:
+            cpu.write()  # the process's CPU through the DDS shutdown
