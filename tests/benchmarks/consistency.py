@@ -114,8 +114,8 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "bags" / "consistency", help="task cache")
     parser.add_argument("--json", type=Path, default=None, help="also write every figure here")
     args = parser.parse_args()
-    from nodes.sweep.cache import Store
     from nodes.cli import heed_sigint
+    from nodes.sweep.cache import Store
     from nodes.sweep.command import sigterm_as_ctrl_c
     from nodes.sweep.engine import make_engine
     from nodes.sweep.run import make_tasks, run_tasks
