@@ -15,6 +15,7 @@ Usage::
 
     python tests/tools/identity.py record DIR [--only NAME ...]   # DIR/digests.json (+ the bags)
     python tests/tools/identity.py record DIR --batch-only         # the models without ROS only
+    python tests/tools/identity.py record DIR --compose run        # the runs with their nodes composed
     python tests/tools/identity.py compare A/digests.json B/digests.json
 
 Bags are read with rosbags directly. The tool runs the checkout it lives in (its ``nodes`` first on the
@@ -130,7 +131,7 @@ def batch_digest(scenario_path: Path) -> dict[str, str]:
     return digests.result("batch topic")
 
 
-def record(out_dir: Path, only: list[str], batch_only: bool = False) -> None:
+def record(out_dir: Path, only: list[str], batch_only: bool = False, compose: str | None = None) -> None:
     out_dir.mkdir(parents=True, exist_ok=True)
     os.environ.setdefault("ROS_DOMAIN_ID", str(200 + os.getpid() % 32))  # clear of the suite's 1..100
     digests: dict[str, dict[str, str]] = {}
@@ -148,7 +149,8 @@ def record(out_dir: Path, only: list[str], batch_only: bool = False) -> None:
         bag = out_dir / "bags" / name
         if bag.exists():
             shutil.rmtree(bag)
-        seconds[f"run {name}"] = _navloop("run", str(path), "--out", str(bag), "--quiet")
+        options = ["--compose", compose] if compose else []
+        seconds[f"run {name}"] = _navloop("run", str(path), "--out", str(bag), "--quiet", *options)
         d = bag_digest(bag)
         seconds[f"analyze {name}"] = _navloop(
             "analyze", str(bag), "--no-plots", "--out", str(bag / "analysis")
@@ -174,6 +176,7 @@ def record(out_dir: Path, only: list[str], batch_only: bool = False) -> None:
         "commit": commit,
         "dirty": dirty,
         "batch_only": batch_only,
+        "compose": compose,
         "seconds": seconds,
         "digests": digests,
     }
@@ -224,6 +227,9 @@ def main() -> int:
     r.add_argument("dir", type=Path)
     r.add_argument("--only", nargs="*", default=[], help="scenario stems (or lincov/STEM) to record")
     r.add_argument("--batch-only", action="store_true", help="only the models without ROS (no bags)")
+    r.add_argument(
+        "--compose", choices=["spacecraft", "run"], help="run the nodes composed (navloop run --compose)"
+    )
     c = sub.add_parser("compare")
     c.add_argument("a", type=Path)
     c.add_argument("b", type=Path)
@@ -231,7 +237,7 @@ def main() -> int:
     if args.command == "compare":
         return compare(args.a, args.b)
     _in_private_netns()
-    record(args.dir.resolve(), args.only, args.batch_only)
+    record(args.dir.resolve(), args.only, args.batch_only, args.compose)
     return 0
 
 
