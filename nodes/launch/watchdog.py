@@ -48,13 +48,14 @@ class Stall:
 @dataclass
 class Watchdog:
     stall_s: float
-    startup_s: float = -1.0  # wall seconds allowed between start-up announcements; < 0: max(stall_s, STALL_S)
+    # wall seconds allowed between start-up announcements (None: max(stall_s, STALL_S))
+    startup_s: float | None = None
     nodes: dict[str, _Node] = field(default_factory=dict)
     last_start_event: float = 0.0  # wall time a node was last started or announced itself
     running: bool = False  # some node has a watermark in model time: every node had announced itself
 
     def __post_init__(self) -> None:
-        if self.startup_s < 0:
+        if self.startup_s is None:
             self.startup_s = max(self.stall_s, STALL_S)
 
     def watch(
